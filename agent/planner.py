@@ -1,0 +1,73 @@
+"""Place-to-place plans on a behavioral graph: fewest behavior activations first.
+
+Consecutive ``cf`` triplets are executed as one activation (the robot just keeps following the
+corridor), so a plan's cost is its number of activations, then its number of triplets.
+"""
+from __future__ import annotations
+
+import heapq
+import itertools
+
+import networkx as nx
+
+from agent.errors import BehavenavError
+from agent.graph import Triplet, format_triplet
+
+_ACTIVATION = 1_000_000  # an activation costs more than any number of extra triplets
+
+
+def activations(plan: list[Triplet]) -> int:
+    """Number of behavior activations: runs of ``cf`` count once."""
+    count, prev = 0, None
+    for _, b, _ in plan:
+        if not (b == "cf" and prev == "cf"):
+            count += 1
+        prev = b
+    return count
+
+
+def check_place(graph: nx.DiGraph, node: str, role: str = "place") -> None:
+    """Raise a clear error if ``node`` is not in the graph, suggesting close names."""
+    if node in graph:
+        return
+    known = sorted(map(str, graph.nodes))
+    close = [n for n in known if n.lower().startswith(str(node)[:2].lower())][:8] or known[:8]
+    raise BehavenavError(f"unknown {role} {node!r}; places in this graph include: {', '.join(close)}")
+
+
+def plan_route(graph: nx.DiGraph, start: str, goal: str) -> list[Triplet]:
+    """The plan from ``start`` to ``goal`` with the fewest activations (then fewest triplets)."""
+    check_place(graph, start, "start place")
+    check_place(graph, goal, "goal place")
+    if start == goal:
+        return []
+    tie = itertools.count()
+    # state: (node, arrived by cf?)
+    best: dict[tuple[str, bool], int] = {(start, False): 0}
+    back: dict[tuple[str, bool], tuple[tuple[str, bool], str]] = {}
+    heap = [(0, next(tie), (start, False))]
+    while heap:
+        cost, _, state = heapq.heappop(heap)
+        node, by_cf = state
+        if node == goal:
+            plan: list[Triplet] = []
+            while state in back:
+                prev, behavior = back[state]
+                plan.append((prev[0], behavior, state[0]))
+                state = prev
+            return plan[::-1]
+        if cost > best.get(state, cost):
+            continue
+        for _, nxt, behavior in graph.out_edges(node, data="behavior"):
+            step = 1 if (behavior == "cf" and by_cf) else _ACTIVATION + 1
+            new = (nxt, behavior == "cf")
+            if cost + step < best.get(new, float("inf")):
+                best[new] = cost + step
+                back[new] = (state, behavior)
+                heapq.heappush(heap, (cost + step, next(tie), new))
+    raise BehavenavError(f"no route from {start} to {goal}: {goal} cannot be reached from {start} in this graph")
+
+
+def format_plan(plan: list[Triplet]) -> str:
+    """One triplet per line in the paper's notation."""
+    return "\n".join(format_triplet(t) for t in plan)
