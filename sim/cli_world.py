@@ -37,6 +37,8 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--view-png", metavar="PATH",
                    help="write the robot's first-person view from the first office's entrance, facing its door "
                         "(needs PyBullet)")
+    p.add_argument("--view-scale", type=int, default=1, metavar="N",
+                   help="enlarge the --view-png picture N times, nearest neighbour (default 1: the camera's pixels)")
     p.add_argument("--graph-out", metavar="FILE.json", help="write the ground-truth graph as node-link JSON")
     p.add_argument("--triplets-out", metavar="FILE.txt", help="write the ground-truth graph as triplet text")
     p.set_defaults(func=run)
@@ -82,6 +84,8 @@ def run(args: argparse.Namespace) -> int:
         raise BehavenavError(f"--halls must be a whole number >= 0, got {args.halls}")
     if args.scale is not None and (not math.isfinite(args.scale) or args.scale <= 0):
         raise BehavenavError(f"--scale must be a positive number of pixels per metre, got {args.scale:g}")
+    if not 1 <= args.view_scale <= 16:
+        raise BehavenavError(f"--view-scale must be a whole number from 1 to 16, got {args.view_scale}")
     if args.overlay_graph and not args.png:
         raise BehavenavError("--overlay-graph draws on the map: give --png PATH too")
     outputs = {}
@@ -118,7 +122,7 @@ def run(args: argparse.Namespace) -> int:
             raise BehavenavError(f"cannot write triplet file {path}: {exc.strerror or exc}") from None
         written.append(f"triplets {path}")
     if "--view-png" in outputs:
-        pose = save_entrance_view(plan, outputs["--view-png"])
+        pose = save_entrance_view(plan, outputs["--view-png"], scale=args.view_scale)
         written.append(f"view {outputs['--view-png']} (from x={pose[0]:.2f} y={pose[1]:.2f}, "
                        f"yaw={math.degrees(pose[2]):.0f} deg, facing the door of {plan.offices[0].id})")
     for line in written:
@@ -143,14 +147,14 @@ def entrance_pose(plan) -> tuple[float, float, float]:
     return (door.x + nx_ * VIEW_DISTANCE, door.y + ny_ * VIEW_DISTANCE, math.atan2(-ny_, -nx_))
 
 
-def save_entrance_view(plan, path: Path) -> tuple[float, float, float]:
+def save_entrance_view(plan, path: Path, scale: int = 1) -> tuple[float, float, float]:
     """Render the robot's camera at :func:`entrance_pose` with the colleague's PyBullet world."""
     World, save_view_png = _world_api()
     pose = entrance_pose(plan)
     world = World(plan)
     try:
         world.reset_robot(*pose)
-        save_view_png(world, path)
+        save_view_png(world, path, scale=scale) if scale != 1 else save_view_png(world, path)
     except OSError as exc:
         raise BehavenavError(f"cannot write view picture {path}: {exc.strerror or exc}") from None
     finally:

@@ -94,11 +94,15 @@ def test_view_png_renders_or_says_clearly_why_not(tmp_path, capsys):
         has_world = True
     except ImportError:
         has_world = False
-    code, out, err = _run(capsys, "--seed", "1", "--view-png", str(view))
+    code, out, err = _run(capsys, "--seed", "1", "--view-png", str(view), "--view-scale", "2")
     if has_world:
         assert code == 0, err
         with Image.open(view) as im:
             assert im.format == "PNG"
+            assert im.size[0] >= 2 * 32 and im.size[0] > im.size[1]
+            n_colours = len(im.convert("RGB").getcolors(maxcolors=1 << 20) or ())
+        assert n_colours > 20, "a blank view"
+        assert "facing the door of O1" in out
     else:
         line = _assert_one_line_error(code, err)
         assert "--view-png" in line and "sim.world" in line
@@ -116,6 +120,7 @@ def test_view_png_renders_or_says_clearly_why_not(tmp_path, capsys):
     (["--scale", "0"], ["scale"]),
     (["--overlay-graph"], ["--png"]),
     (["--graph-out", "g.txt"], [".json"]),
+    (["--view-scale", "0"], ["--view-scale"]),
 ])
 def test_bad_values_exit_2_with_one_line(capsys, argv, words):
     code, out, err = _run(capsys, *argv)
