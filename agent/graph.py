@@ -64,7 +64,12 @@ def from_triplets(items: Iterable[Triplet], *, source: str = "<triplets>") -> nx
         for node in (a, c):
             if node not in graph:
                 graph.add_node(node, kind=kind_from_id(node))
+        if graph.has_edge(a, c) and graph.edges[a, c]["behavior"] != b:
+            raise BehavenavError(
+                f"{source}: triplet {i} ({a} {b} {c}): {a} -> {c} already has behavior "
+                f"{graph.edges[a, c]['behavior']}; a pair of places takes one behavior")
         graph.add_edge(a, c, behavior=b)
+    check_graph(graph, source=source)
     return graph
 
 
@@ -106,6 +111,8 @@ def from_node_link(data: dict, *, source: str = "<json>") -> nx.DiGraph:
     key = "links" if "links" in data else "edges" if "edges" in data else None
     if key is None:
         raise BehavenavError(f"{source}: node-link graph has no 'links' list")
+    # node-link without these keys would load undirected, inventing a reverse edge for every behavior
+    data = {**data, "directed": data.get("directed", True), "multigraph": data.get("multigraph", False)}
     try:
         graph = nx.node_link_graph(data, edges=key)
     except (KeyError, TypeError, nx.NetworkXError) as exc:

@@ -36,7 +36,7 @@ N_WALL_TEXTURES = 5     # few textures, reused on purpose: the paper's failure a
 LANDMARK_POOL = 1024    # procedurally drawn picture designs (see sim/pictures.py)
 LANDMARK_SIZE = 0.6     # square pictures, metres
 LANDMARK_Z = 1.0        # height of a picture's centre (m)
-MAX_OFFICES = 2000
+MAX_OFFICES = 400       # landmark designs, not geometry, set this bound (about 2.3 pictures per office)
 
 SIDES = ("n", "e", "s", "w")
 SIDE_VEC = {"n": (0, 1), "e": (1, 0), "s": (0, -1), "w": (-1, 0)}
@@ -214,10 +214,11 @@ def generate(seed: int = 0, offices: int = 16, halls: int | None = None) -> Floo
     if not isinstance(offices, int) or isinstance(offices, bool) or offices < 1:
         raise BehavenavError(f"offices must be a whole number >= 1, got {offices!r}")
     if offices > MAX_OFFICES:
-        raise BehavenavError(f"offices must be at most {MAX_OFFICES}, got {offices}")
-    if halls is not None and (not isinstance(halls, int) or halls < 0):
+        raise BehavenavError(f"offices must be at most {MAX_OFFICES} (each place needs its own one of "
+                             f"{LANDMARK_POOL} landmark designs), got {offices}")
+    if halls is not None and (not isinstance(halls, int) or isinstance(halls, bool) or halls < 0):
         raise BehavenavError(f"halls must be a whole number >= 0, got {halls!r}")
-    if not isinstance(seed, int) or seed < 0:
+    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
         raise BehavenavError(f"seed must be a whole number >= 0, got {seed!r}")
     rng = np.random.default_rng(seed)
     nodes, edges = _grow_lattice(rng, offices)

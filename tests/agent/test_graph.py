@@ -216,14 +216,12 @@ def test_bad_triplet_text(tmp_path, text, words):
     _fails(path, *words)
 
 
-@pytest.mark.xfail(strict=True, reason="agent/graph.py: triplet text skips check_graph (see report)")
 def test_nondeterministic_triplet_text_is_refused(tmp_path):
     path = tmp_path / "nondet.txt"
     path.write_text("A cf B\nA cf C\n")
     _fails(path, "deterministic")
 
 
-@pytest.mark.xfail(strict=True, reason="agent/graph.py: a second behavior for the same pair silently replaces the first")
 def test_two_behaviors_for_one_pair_are_not_silently_dropped(tmp_path):
     path = tmp_path / "dup.txt"
     path.write_text("A cf B\nA ior B\n")
@@ -235,8 +233,6 @@ def test_two_behaviors_for_one_pair_are_not_silently_dropped(tmp_path):
     assert len(triplets(g)) == 2
 
 
-@pytest.mark.xfail(strict=True, reason="agent/graph.py: node-link JSON without 'directed' loads undirected, "
-                                       "inventing a reverse edge for every behavior")
 def test_json_without_directed_key_does_not_invent_reverse_edges(tmp_path):
     path = tmp_path / "nodirected.json"
     path.write_text(json.dumps({"nodes": [{"id": "A"}, {"id": "B"}],

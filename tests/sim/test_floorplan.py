@@ -227,10 +227,8 @@ def test_some_wall_textures_repeat(plans):
 @pytest.mark.parametrize("kwargs", [
     {"offices": 0}, {"offices": -3}, {"offices": 2.5}, {"offices": "16"}, {"offices": True},
     {"offices": MAX_OFFICES + 1}, {"halls": -1}, {"halls": 1.5}, {"seed": -1}, {"seed": "x"},
-    pytest.param({"halls": True}, marks=pytest.mark.xfail(
-        strict=True, reason="sim/floorplan.py accepts bools for halls/seed (offices refuses them); see report")),
-    pytest.param({"seed": False}, marks=pytest.mark.xfail(
-        strict=True, reason="sim/floorplan.py accepts bools for halls/seed (offices refuses them); see report")),
+    {"halls": True},
+    {"seed": False},
 ])
 def test_bad_sizes_raise_behavenav_error(kwargs):
     with pytest.raises(BehavenavError) as err:
