@@ -2,7 +2,7 @@
 
 Its commands are what the behaviors learn to imitate, so they are meant to look like a careful
 person driving a holonomic base: face the way you go (rotate on the spot first when the route starts
-behind you -- ``oo`` episodes start with any heading), carrot-follow the route with the body aligned
+behind you -- ``oo`` episodes start with any heading), track the route with the body aligned
 to the tangent a little ahead, slow down for bends and for the goal, and finally turn on the spot to
 the goal heading.  Everything runs through :func:`sim.kinematics.integrate`, so it needs no PyBullet.
 """
@@ -18,7 +18,8 @@ from sim.kinematics import Command, Pose, integrate
 from sim.robot import CONTROL_DT, MAX_OMEGA, MAX_VX, MAX_VY
 from sim.spline import SmoothPath
 
-CARROT = 0.35          # m ahead along the route: where the body is steered to
+FEED_AHEAD = 0.1       # m ahead along the route: whose tangent gives the direction of travel
+K_TRACK = 2.0          # 1/s, pull towards the closest route point
 HEADING_AHEAD = 0.5    # m ahead along the route: whose tangent the body faces
 TURN_ENTER = math.radians(60)   # heading error that makes the expert stop and turn on the spot ...
 TURN_EXIT = math.radians(15)    # ... until the error is this small again
@@ -80,23 +81,21 @@ class Expert:
         if self.turning:
             return (0.0, 0.0, omega)
 
-        carrot = p.xy[self._index_at(p.s[self.k] + CARROT)]
-        if remaining < CARROT:
-            carrot = end
-        dx, dy = carrot[0] - x, carrot[1] - y
-        norm = math.hypot(dx, dy)
-        if norm < 1e-9:
-            return (0.0, 0.0, omega)
+        # feed-forward along the tangent just ahead, feedback towards the closest route point: tracks
+        # the route itself, where a carrot would cut the inside of bends (and door frames)
+        t = float(p.heading[self._index_at(p.s[self.k] + FEED_AHEAD)])
+        ex, ey = p.xy[self.k, 0] - x, p.xy[self.k, 1] - y
         kappa = float(self._curv[self.k:self._index_at(p.s[self.k] + 1.0) + 1].max())
         v = min(MAX_VX,
                 0.8 * MAX_OMEGA / max(kappa, 1e-6),            # bends: the body must keep turning with it
                 math.sqrt(2 * DECEL * to_end) + 0.05,          # the goal: arrive without overshoot
                 MAX_VX * max(0.25, math.cos(err)))             # misaligned: go gently
+        wx, wy = v * math.cos(t) + K_TRACK * ex, v * math.sin(t) + K_TRACK * ey
         c, s = math.cos(th), math.sin(th)
-        bx, by = (c * dx + s * dy) / norm, (-s * dx + c * dy) / norm
-        vx, vy = v * max(bx, 0.0), v * by
-        scale = min(1.0, MAX_VY / abs(vy)) if abs(vy) > 1e-12 else 1.0
-        return (min(vx * scale, MAX_VX), vy * scale, omega)
+        vx, vy = c * wx + s * wy, -s * wx + c * wy
+        vx = max(vx, 0.0)
+        scale = min(1.0, MAX_VX / vx if vx > MAX_VX else 1.0, MAX_VY / abs(vy) if abs(vy) > MAX_VY else 1.0)
+        return (vx * scale, vy * scale, omega)
 
 
 def _clip(v: float, limit: float) -> float:

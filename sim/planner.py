@@ -82,7 +82,7 @@ def clearance_map(plan: FloorPlan, lo: Point, hi: Point, res: float = 0.04, cap:
 
 
 def plan_route(plan: FloorPlan, start: Point, goal: Point, *, seed: int = 0, margin: float = 0.5,
-               min_margin: float = 0.05, weight: float = 4.0, iterations: int = 500,
+               min_margin: float = 0.1, weight: float = 4.0, iterations: int = 500,
                time_limit: float = 2.0, pad: float = 3.0, res: float = 0.04,
                step: float = 0.5, shortcuts: int = 200) -> list[Point]:
     """RRT* route from ``start`` to ``goal`` (world x, y) as a list of waypoints, start and goal included.

@@ -58,7 +58,7 @@ def _polyline(pts: np.ndarray) -> SmoothPath:
 
 
 def smooth(plan: FloorPlan, route: list[tuple[float, float]], *, smoothing: float = 0.15,
-           min_clearance: float = ROBOT_RADIUS + 0.05) -> SmoothPath:
+           min_clearance: float = ROBOT_RADIUS + 0.1) -> SmoothPath:
     """Cubic-spline version of ``route`` whose every sample keeps ``min_clearance`` from the walls.
 
     ``smoothing`` is the RMS distance (m) the spline may stray from the resampled route; it is halved
