@@ -1,0 +1,138 @@
+"""Behavior episodes: samplers that mean what the behavior means, a semantic success predicate, and the
+expert's own success rate when its commands are replayed open-loop through sim.kinematics."""
+from __future__ import annotations
+
+import math
+from collections import Counter
+
+import numpy as np
+import pytest
+
+from agent.errors import BehavenavError
+from agent.ground_truth import behavioral_graph
+from agent.vocabulary import BEHAVIORS, SUBGOAL_OF, SUBGOALS
+from sim.episodes import demonstrate, edges_of, sample_episode, sample_episodes, success
+from sim.floorplan import generate
+from sim.kinematics import clearance, integrate
+from sim.robot import CONTROL_DT, ROBOT_RADIUS
+
+PLANS = ((26, 16), (29, 16), (42, 16))     # small plans that have an edge of every behavior
+PER_PLAN = 3                               # episodes per behavior per plan
+
+
+@pytest.fixture(scope="module")
+def worlds():
+    out = []
+    for seed, n in PLANS:
+        plan = generate(seed, n)
+        out.append((plan, behavioral_graph(plan)))
+    return out
+
+
+def _replay(plan, demo):
+    """Integrate the recorded commands from the start pose, ignoring the recorded poses."""
+    pose, hits = demo.episode.start, 0
+    for _, cmd in demo.rollout.steps:
+        pose, hit = integrate(plan, pose, cmd, CONTROL_DT)
+        hits += hit
+    return pose, hits
+
+
+def test_expert_succeeds_at_every_behavior(worlds):
+    tally: Counter = Counter()
+    wins: Counter = Counter()
+    failures = []
+    for plan, g in worlds:
+        for b in BEHAVIORS:
+            for ep in sample_episodes(plan, b, PER_PLAN, seed=100, graph=g):
+                demo = demonstrate(plan, ep, g)
+                final, hits = _replay(plan, demo)
+                ok = success(b, plan, final, ep.edge, g) and hits == 0 and demo.rollout.reached
+                tally[b] += 1
+                wins[b] += ok
+                if not ok:
+                    failures.append((plan.seed, ep, final, hits))
+    assert set(tally) == set(BEHAVIORS)
+    assert sum(wins.values()) >= 0.99 * sum(tally.values()), failures
+
+
+def test_episodes_are_reproducible_and_vary_with_the_seed(worlds):
+    plan, g = worlds[0]
+    for b in BEHAVIORS:
+        assert sample_episode(plan, b, 7, g) == sample_episode(plan, b, 7, g)
+    starts = {sample_episode(plan, "oor", s, g).start for s in range(10)}
+    assert len(starts) == 10
+    demo_a = demonstrate(plan, sample_episode(plan, "iol", 3, g), g)
+    demo_b = demonstrate(plan, sample_episode(plan, "iol", 3, g), g)
+    assert demo_a.route == demo_b.route and demo_a.rollout.steps == demo_b.rollout.steps
+
+
+def test_episode_fields_match_the_behavior(worlds):
+    plan, g = worlds[1]
+    for b in BEHAVIORS:
+        ep = sample_episode(plan, b, 1, g)
+        assert ep.behavior == b and g.edges[ep.edge]["behavior"] == b
+        assert ep.subgoal == tuple(float(s == SUBGOAL_OF[b]) for s in SUBGOALS)
+        assert sum(ep.subgoal) == 1.0
+
+
+def test_out_of_office_starts_anywhere_inside_with_any_heading(worlds):
+    plan, g = worlds[2]
+    eps = sample_episodes(plan, "ool", 40, seed=0, graph=g)
+    for ep in eps:
+        office = plan.office(ep.edge[0])
+        assert plan.region_at(*ep.start[:2]) == 2 + plan.offices.index(office)
+        assert clearance(plan, np.array([ep.start[:2]]))[0] >= ROBOT_RADIUS + 0.1
+    headings = np.array([ep.start[2] for ep in eps])
+    assert np.histogram(headings, bins=4, range=(-math.pi, math.pi))[0].min() > 0
+
+
+def test_success_is_semantic(worlds):
+    plan, g = worlds[0]
+    # oor: at the goal facing along the corridor succeeds; facing back, or still in the office, fails
+    ep = sample_episode(plan, "oor", 0, g)
+    x, y, h = ep.goal
+    assert success("oor", plan, ep.goal, ep.edge, g)
+    assert not success("oor", plan, (x, y, h + math.pi), ep.edge, g)
+    assert not success("oor", plan, (x, y, h + math.radians(60)), ep.edge, g)
+    assert not success("oor", plan, ep.start, ep.edge, g)
+    # the ool edge of the same office wants the other direction
+    other = next(e for e in edges_of(g, "ool") if e[0] == ep.edge[0])
+    assert not success("ool", plan, ep.goal, other, g)
+    # ior: inside the intended office only
+    ep = sample_episode(plan, "ior", 0, g)
+    assert success("ior", plan, ep.goal, ep.edge, g)
+    assert not success("ior", plan, ep.start, ep.edge, g)
+    wrong = next(o for o in plan.offices if o.id != ep.edge[1])
+    assert not success("ior", plan, (*wrong.rect.center, 0.0), ep.edge, g)
+    # ccl: out in the left corridor; the right corridor does not count
+    u = next(a for a, _ in edges_of(g, "ccl") if a in {b for b, _ in edges_of(g, "ccr")})
+    left, right = (next(e for e in edges_of(g, b) if e[0] == u) for b in ("ccl", "ccr"))
+    ep_l, ep_r = sample_episode(plan, "ccl", 0, g, edge=left), sample_episode(plan, "ccr", 0, g, edge=right)
+    assert success("ccl", plan, ep_l.goal, left, g)
+    assert not success("ccl", plan, ep_r.goal, left, g)
+    assert not success("ccl", plan, ep_l.start, left, g)
+    assert not success("ccr", plan, ep_l.goal, right, g)
+    # cf: at the next decision point, not half-way there or far beyond
+    ep = sample_episode(plan, "cf", 0, g)
+    assert success("cf", plan, ep.goal, ep.edge, g)
+    assert not success("cf", plan, ep.start, ep.edge, g)
+
+
+def test_unknown_behavior_lists_the_vocabulary(worlds):
+    plan, g = worlds[0]
+    with pytest.raises(ValueError, match="known behaviors: ool oor cf"):
+        sample_episode(plan, "jump", 0, g)
+    with pytest.raises(ValueError, match="unknown behavior 'jump'"):
+        success("jump", plan, (0.0, 0.0, 0.0), ("a", "b"), g)
+
+
+def test_missing_behavior_or_wrong_edge_is_a_clear_error(worlds):
+    plan = generate(3, 12)           # this one has no ccc edge
+    g = behavioral_graph(plan)
+    assert not edges_of(g, "ccc")
+    with pytest.raises(BehavenavError, match="no 'ccc' edge"):
+        sample_episode(plan, "ccc", 0, g)
+    edge = edges_of(g, "oor")[0]
+    with pytest.raises(BehavenavError, match="not a 'ool' edge"):
+        success("ool", plan, (0.0, 0.0, 0.0), edge, g)
