@@ -1,0 +1,482 @@
+"""Grounding: route IR + behavioral graph + start place -> a walk on the graph (a triplet plan).
+
+Each IR step can be done in a few ways from a given node (a *segment*: a short run of edges) -
+"turn left" is ``cf* ccl`` at the next junction, or ``ool`` when still in a room; "the second door
+on the left" is ``cf*`` to the second node with an ``iol`` edge, then ``iol``.  A segment that fits the
+words only loosely (a miscounted door, an unmentioned intersection passed straight) costs a small
+penalty; a step that cannot be done at all may be skipped, and an edge no step explains may be
+walked, each at the cost of one whole phrase.  A Dijkstra search over (node, step) then finds the walk
+with the least penalty, then the fewest edges - "satisfy the most phrases, then the shortest" - and
+walks that tie on penalty but end elsewhere make the direction *ambiguous*.
+
+Everything is structural: a junction is a node with ``cc*`` edges, a hall crossing one with ``ch*``
+edges, a door an ``iol``/``ior``/``oio`` edge.  Ids are never parsed (except by
+:mod:`grammar.places`, to match names a person typed).
+"""
+from __future__ import annotations
+
+import heapq
+import itertools
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Optional, Union
+
+import networkx as nx
+
+from agent.errors import BehavenavError
+from grammar.ir import LAST, Enter, Exit, Follow, Goal, Route, Step, Turn
+from grammar.places import PlaceIndex
+
+Edge = tuple[str, str, str]
+
+# Penalties, in hundredths of a phrase (integers keep ties exact).
+SKIP = 100  # a phrase that could not be followed at all
+FREE = 100  # an edge that no phrase asked for
+LOOSE_EXIT = 50  # leaving a room though the words never said so (and which way)
+PASS = 40  # going straight through a junction/hall the words did not mention
+PASS_NAMED = 25  # ... when the destination is named, so passing is less of a guess
+ORDINAL_OFF = 50  # "the second door" that is really the first or third
+SIDE_OFF = 50  # a named place on the other side than said
+DOOR_AS_TURN = 30  # "take the next right" meaning a door, not a corridor
+LATER_DOOR = 10  # each door passed when the words say just "the door on the left"
+WHERE_OFF = 30  # "at the end" / "at the hall" where the turn is not quite that
+IMMEDIATE_OFF = 30  # "immediately" but only after walking on
+WRONG_EXIT = 80  # "exit to the left" when that room's door only leads right
+INTO_ONLY = 20  # "through the hall" read as "into the hall" (the next phrase says which way)
+END_IN_CORRIDOR = 40  # the words stop in a corridor: the walk may stop there too
+EXIT_ACROSS = 30  # "exit the room" with nothing else: the door across is the only place to be
+
+_SIDE_DOOR = {"left": ("iol",), "right": ("ior",), None: ("iol", "ior")}
+_SIDE_TURN = {"left": ("ccl", "chl"), "right": ("ccr", "chr"), "straight": ("ccc", "chs")}
+NO_BACK = "*"  # after walking past doors: no door at the current node counts any more
+STOP = "stop"  # the walk ends here, in a corridor
+IN_HALL = "hall"  # just crossed a hall (chs/chl/chr): "walk through the hall" is already done
+
+
+@dataclass(frozen=True)
+class Segment:
+    edges: tuple[Edge, ...]
+    end: str
+    back: Optional[str]  # doors at `end` leading to this node are not counted (None: all count)
+    penalty: int
+    note: str = ""
+
+
+@dataclass
+class Grounding:
+    """The result of grounding one route: the best walk and how it was found."""
+
+    edges: list[Edge]
+    goal: Optional[str]
+    penalty: int
+    skipped: list[tuple[int, str]]  # (step index, node where it could not be followed)
+    unasked: list[Edge]  # edges walked that no phrase asked for
+    ambiguous: bool
+    alternatives: list[str]
+    trace: list[dict] = field(default_factory=list)
+
+
+class GraphIndex:
+    """What grounding needs from a graph, computed once: out-edges by behavior, places, chains."""
+
+    def __init__(self, graph: nx.DiGraph):
+        self.graph = graph
+        self.out: dict[str, dict[str, str]] = {n: {} for n in graph.nodes}
+        for u, v, b in graph.edges(data="behavior"):
+            self.out[u][b] = v
+        self.places = PlaceIndex(graph)
+        self._chains: dict[tuple[str, int], list[tuple[str, tuple[Edge, ...], int]]] = {}
+        self._bfs: dict[str, dict[str, tuple[Edge, ...]]] = {}
+
+    def is_place(self, node: str) -> bool:
+        return self.places.is_place(node)
+
+    def chain(self, node: str, max_pass: int = 2) -> list[tuple[str, tuple[Edge, ...], int]]:
+        """Positions straight ahead of ``node``: (node, edges to get there, junctions passed).
+
+        Follows ``cf``; at a junction or hall goes on straight (``ccc``/``chs``) at most ``max_pass``
+        times.  This is the line along which a person counts doors."""
+        key = (node, max_pass)
+        if key not in self._chains:
+            out = [(node, (), 0)]
+            seen = {node}
+            cur, edges, passes = node, (), 0
+            while True:
+                o = self.out[cur]
+                if "cf" in o:
+                    b = "cf"
+                elif passes < max_pass and ("ccc" in o or "chs" in o):
+                    b = "ccc" if "ccc" in o else "chs"
+                    passes += 1
+                else:
+                    break
+                nxt = o[b]
+                if nxt in seen:
+                    break
+                edges = edges + ((cur, b, nxt),)
+                cur = nxt
+                seen.add(cur)
+                out.append((cur, edges, passes))
+            self._chains[key] = out
+        return self._chains[key]
+
+    def paths_from(self, node: str) -> dict[str, tuple[Edge, ...]]:
+        """Shortest walks (fewest edges) from ``node`` to every node it reaches."""
+        if node not in self._bfs:
+            paths: dict[str, tuple[Edge, ...]] = {node: ()}
+            queue = deque([node])
+            while queue:
+                u = queue.popleft()
+                for b, v in sorted(self.out[u].items()):
+                    if v not in paths:
+                        paths[v] = paths[u] + ((u, b, v),)
+                        queue.append(v)
+            self._bfs[node] = paths
+        return self._bfs[node]
+
+
+def index(graph: Union[nx.DiGraph, GraphIndex]) -> GraphIndex:
+    return graph if isinstance(graph, GraphIndex) else GraphIndex(graph)
+
+
+# ------------------------------------------------------------------ segments per step
+
+#: How ordinals count doors.  "same": the n-th door on that side (the spec: iol branches passed);
+#: "any": the n-th point with a door on either side, where the n-th has one on that side.  "any"
+#: is kinder to graphs that miss doors nobody walked through (the reconstructed Zang maps).
+COUNT_MODE = "any"
+
+
+def _numbered(gi: GraphIndex, chain, side: Optional[str], back: Optional[str], start: str,
+              mode: Optional[str] = None) -> list[tuple[int, str, str, int, int]]:
+    """Doors along a chain on ``side`` (None: either): (position, behavior, place, n, last n).
+
+    ``n`` is the ordinal a person would give the door counting from the chain start; ``last n`` is
+    the ordinal of the last such door before the chain passes its next junction (for "the last
+    door").  Doors at the first position do not count when we just came out of one of them."""
+    mode = mode or COUNT_MODE
+    wanted = _SIDE_DOOR[side]
+    out = []
+    seen_positions = 0
+    seen_wanted = 0
+    for i, (x, _, passes) in enumerate(chain):
+        o = gi.out[x]
+        if i == 0 and back not in (None, IN_HALL):
+            continue
+        doors = [(b, o[b]) for b in ("iol", "ior") if b in o and o[b] != start]
+        if not doors:
+            continue
+        seen_positions += 1
+        for b, t in doors:
+            if b not in wanted:
+                continue
+            seen_wanted += 1
+            n = seen_positions if (mode == "any" or side is None) else seen_wanted
+            out.append((i, b, t, n, passes))
+            if side is None:
+                seen_wanted -= 0  # both doors of one point share its number
+    lasts: dict[int, int] = {}
+    for _, _, _, n, passes in out:
+        lasts[passes] = max(lasts.get(passes, 0), n)
+    return [(i, b, t, n, lasts[passes]) for i, b, t, n, passes in out]
+
+
+def _ordinal_penalty(ordinal: Optional[int], n: int, total: int) -> int:
+    if ordinal is None:
+        return 0
+    if ordinal == LAST:
+        return 0 if n == total else ORDINAL_OFF
+    return 0 if n == ordinal else ORDINAL_OFF
+
+
+def _exit(step: Exit, gi: GraphIndex, node: str, back, start: str) -> list[Segment]:
+    o = gi.out[node]
+    if not gi.is_place(node) or not any(b in o for b in ("ool", "oor", "oio")):
+        return [Segment((), node, back, 0, "already out")]
+    want = {"left": ("ool",), "right": ("oor",), "across": ("oio",), "straight": ("oio",)}.get(step.side or "", ())
+    segs = []
+    for b in ("ool", "oor", "oio"):
+        if b not in o:
+            continue
+        if step.side is None:
+            if b != "oio":
+                segs.append(Segment(((node, b, o[b]),), o[b], node, 0))
+        elif b in want:
+            segs.append(Segment(((node, b, o[b]),), o[b], node, 0))
+        elif b != "oio" and not any(w in o for w in want):
+            segs.append(Segment(((node, b, o[b]),), o[b], node, WRONG_EXIT, f"no door to the {step.side}"))
+    if step.side is None:
+        segs.append(Segment((), node, back, 0, "exit left to the next phrase"))
+        if "oio" in o:
+            segs.append(Segment(((node, "oio", o["oio"]),), o["oio"], None, EXIT_ACROSS, "straight across"))
+    return segs
+
+
+def _turn(step: Turn, gi: GraphIndex, node: str, back, start: str) -> list[Segment]:
+    o = gi.out[node]
+    segs: list[Segment] = []
+    if gi.is_place(node):
+        if node != start and _SIDE_DOOR.get(step.side) == (back,):
+            # "go to the first door on your left. Turn left into it": already did
+            segs.append(Segment((), node, back, 10, "already turned in"))
+            return segs
+        b = {"left": "ool", "right": "oor", "straight": "oio"}.get(step.side)
+        if b in o and step.ordinal in (None, 1):
+            pen = WHERE_OFF if step.at or step.ordinal else 0
+            segs.append(Segment(((node, b, o[b]),), o[b], node, pen, "out of the room"))
+        return segs
+    chain = gi.chain(node)
+    turns = _SIDE_TURN.get(step.side, ())
+    offers = [i for i, (x, _, _) in enumerate(chain) if any(b in gi.out[x] for b in turns)]
+    for n, i in enumerate(offers, 1):
+        x, edges, passes = chain[i]
+        for b in turns:
+            if b not in gi.out[x]:
+                continue
+            pen = _ordinal_penalty(step.ordinal, n, len(offers))
+            if step.ordinal is None:
+                pen += PASS * passes
+            hall = b.startswith("ch")
+            if step.at == "end" and "cf" in gi.out[x]:
+                pen += WHERE_OFF
+            elif step.at == "junction" and hall:
+                pen += WHERE_OFF // 3
+            elif step.at == "hall" and not hall:
+                pen += WHERE_OFF
+            if step.immediate and any(e[1] == "cf" for e in edges):
+                pen += IMMEDIATE_OFF
+            segs.append(Segment(edges + ((x, b, gi.out[x][b]),), gi.out[x][b], IN_HALL if hall else None, pen))
+    if step.side in ("left", "right") and step.at != "hall":
+        line = gi.chain(node, 0)
+        for i, b, t, n, total in _numbered(gi, line, step.side, back, start):
+            x, edges, passes = line[i]
+            pen = DOOR_AS_TURN + _ordinal_penalty(step.ordinal, n, total)
+            if step.ordinal is None:
+                pen += LATER_DOOR * (n - 1)
+            if step.immediate and i > 0:
+                pen += IMMEDIATE_OFF
+            segs.append(Segment(edges + ((x, b, t),), t, b, pen, "a door, not a corridor"))
+    return segs
+
+
+def _follow(step: Follow, gi: GraphIndex, node: str, back) -> list[Segment]:
+    segs: list[Segment] = []
+    if step.doors is not None:
+        line = gi.chain(node, 0)
+        doors = []
+        for i, (x, _, _) in enumerate(line):
+            targets = [gi.out[x][b] for b in ("iol", "ior") if b in gi.out[x]]
+            if i == 0:
+                targets = [t for t in targets if back != NO_BACK and t != back]
+            if targets:
+                doors.append(i)
+        if len(doors) >= step.doors > 0:
+            x, edges, _ = line[doors[step.doors - 1]]
+            segs.append(Segment(edges, x, NO_BACK, 0))
+        segs.append(Segment((), node, back, 30, "counting the doors from here"))
+        return segs
+    if step.through is not None:
+        if back == IN_HALL and step.through == "hall":
+            return [Segment((), node, back, 10, "already crossing")]
+        want = ("chs", "ccc") if step.through == "hall" else ("ccc", "chs")
+        chain = gi.chain(node, 3)
+        for x, edges, passes in chain:
+            for b in want:
+                if b in gi.out[x]:
+                    pen = PASS * passes + (0 if b == want[0] else WHERE_OFF)
+                    after = IN_HALL if b == "chs" else None
+                    segs.append(Segment(edges + ((x, b, gi.out[x][b]),), gi.out[x][b], after, pen))
+                    # "go through hall 0 and take a left": into it; the next phrase turns
+                    segs.append(Segment(edges, x, None if edges else back, pen + INTO_ONLY, "into it"))
+                    break
+        return segs
+    if step.until is not None:
+        if back == IN_HALL and step.until == "hall":
+            return [Segment((), node, back, 10, "already in the hall")]
+        chain = gi.chain(node, 2 if step.until == "hall" else 0)
+        for x, edges, passes in chain:
+            o = gi.out[x]
+            if "cf" in o and step.until != "hall":
+                continue
+            pen = PASS * passes
+            if step.until == "junction" and not any(b.startswith("cc") for b in o):
+                pen += WHERE_OFF
+            if step.until == "hall" and not any(b.startswith("ch") for b in o):
+                if passes or "cf" in o:
+                    continue
+                pen += WHERE_OFF
+            segs.append(Segment(edges, x, None if edges else back, pen))
+        return segs
+    return [Segment((), node, back, 0)]
+
+
+def _enter(step: Enter, gi: GraphIndex, node: str, back, start: str, named: bool) -> list[Segment]:
+    places = gi.places
+    match = places.matches(step.place) if step.place is not None else None
+    segs: list[Segment] = []
+    if gi.is_place(node):
+        bare = step.ordinal is None and (step.side is None or _SIDE_DOOR.get(step.side) == (back,))
+        if node != start and ((match is not None and node in match) or (match is None and bare)):
+            segs.append(Segment((), node, back, match[node] if match else 10, "already there"))
+        t = gi.out[node].get("oio")
+        if t is not None and (match is None or t in match) and step.side in ("across", "straight", None):
+            pen = (match[t] if match else 0) + (0 if step.side else 20)
+            segs.append(Segment(((node, "oio", t),), t, None, pen, "the door across"))
+        return segs
+    if step.side in ("across", "straight"):  # the door facing the one just left
+        for b in ("iol", "ior"):
+            t = gi.out[node].get(b)
+            if t is not None and t != back and back not in (None, NO_BACK) and (match is None or t in match):
+                segs.append(Segment(((node, b, t),), t, None, match[t] if match else 0, "the door across"))
+    side = step.side if step.side in ("left", "right") else None
+    chain = gi.chain(node)
+    pass_pen = PASS_NAMED if match else PASS
+    for want, off in ((side, 0), ("left" if side == "right" else "right", SIDE_OFF)):
+        if off and (side is None or match is None):
+            break
+        for i, b, t, n, total in _numbered(gi, chain, want, back, start):
+            if match is not None and t not in match:
+                continue
+            x, edges, passes = chain[i]
+            pen = off + pass_pen * passes + (match[t] if match else 0)
+            if step.ordinal is not None:
+                pen += _ordinal_penalty(step.ordinal, n, total)
+            elif match is None:
+                pen += LATER_DOOR * (n - 1)
+            segs.append(Segment(edges + ((x, b, t),), t, b, pen))
+    return segs
+
+
+def _goal(step: Goal, gi: GraphIndex, node: str, back, start: str) -> list[Segment]:
+    match = gi.places.matches(step.place)
+    segs = []
+    paths = gi.paths_from(node)
+    for t, pen in match.items():
+        if t == start:
+            continue
+        if t == node:
+            segs.append(Segment((), node, None, pen, "already there"))
+        elif t in paths and t != node:
+            segs.append(Segment(paths[t], t, None, pen, "shortest way"))
+    return segs
+
+
+def segments(step: Step, gi: GraphIndex, node: str, back, start: str, named: bool) -> list[Segment]:
+    """The ways ``step`` can be done from ``node`` (``back``: the place just left, if any)."""
+    if isinstance(step, Exit):
+        return _exit(step, gi, node, back, start)
+    if isinstance(step, Goal):
+        return _goal(step, gi, node, back, start)
+    if isinstance(step, Turn):
+        segs = _turn(step, gi, node, back, start)
+    elif isinstance(step, Follow):
+        if gi.is_place(node):
+            # "walk directly across the hall (into office 2)": the door facing this one
+            t = gi.out[node].get("oio")
+            segs = [Segment(((node, "oio", t),), t, None, 0, "across")] if t and step.through == "hall" else []
+        else:
+            segs = _follow(step, gi, node, back)
+    else:
+        segs = _enter(step, gi, node, back, start, named)
+    if node == start and gi.is_place(node) and not (isinstance(step, Turn) and segs):
+        # The words skipped leaving the room ("go down the hall and ..."): leave either way.
+        for b in ("ool", "oor"):
+            t = gi.out[node].get(b)
+            if t is not None:
+                for s in segments(step, gi, t, node, start, named):
+                    segs.append(Segment(((node, b, t),) + s.edges, s.end, s.back,
+                                        s.penalty + LOOSE_EXIT, "left the room first"))
+    return segs
+
+
+# ------------------------------------------------------------------ search
+
+def ground(route: Route, graph: Union[nx.DiGraph, GraphIndex], start: str) -> Grounding:
+    """The walk from ``start`` that follows the most phrases of ``route``, then the shortest."""
+    gi = index(graph)
+    if start not in gi.out:
+        raise BehavenavError(f"start {start!r} is not a node of the graph")
+    steps = route.steps
+    n = len(steps)
+    named = route.destination() is not None
+    ends_in_corridor = n > 0 and not isinstance(steps[-1], (Enter, Goal))
+    tick = itertools.count()
+    State = tuple  # (node, k, back)
+    first: State = (start, 0, None)
+    best: dict[State, tuple[int, int]] = {first: (0, 0)}
+    parent: dict[State, tuple[Optional[State], tuple[Edge, ...], str]] = {first: (None, (), "")}
+    heap = [(0, 0, next(tick), first)]
+    finals: dict[str, tuple[int, int, State]] = {}
+    limit: Optional[int] = None
+    seg_cache: dict[tuple, list[Segment]] = {}
+    while heap:
+        pen, length, _, state = heapq.heappop(heap)
+        if best.get(state) != (pen, length):
+            continue
+        if limit is not None and pen > limit:
+            break
+        node, k, back = state
+        if k == n and node != start and (back == STOP or gi.is_place(node)):
+            if node not in finals:
+                finals[node] = (pen, length, state)
+                if limit is None:
+                    limit = pen
+            continue
+
+        def push(nxt: State, p: int, edges: tuple[Edge, ...], how: str) -> None:
+            cost = (pen + p, length + len(edges))
+            if nxt not in best or cost < best[nxt]:
+                best[nxt] = cost
+                parent[nxt] = (state, edges, how)
+                heapq.heappush(heap, (cost[0], cost[1], next(tick), nxt))
+
+        if k < n:
+            key = (k, node, back)
+            if key not in seg_cache:
+                seg_cache[key] = segments(steps[k], gi, node, back, start, named)
+            for s in seg_cache[key]:
+                push((s.end, k + 1, s.back), s.penalty, s.edges, s.note or ("followed" if not s.penalty else "loosely"))
+            push((node, k + 1, back), SKIP, (), "skipped")
+        elif not gi.is_place(node) and node != start and ends_in_corridor:
+            push((node, k, STOP), END_IN_CORRIDOR, (), "stop here")
+        for b, v in gi.out[node].items():
+            if v != start:
+                nb = node if b in ("ool", "oor") else IN_HALL if b.startswith("ch") else None
+                push((v, k, nb), FREE, ((node, b, v),), "unasked")
+    if not finals:
+        return Grounding([], None, SKIP * max(n, 1), [(0, start)], [], False, [],
+                         [{"error": f"no walk from {start} reaches a place"}])
+    ranked = sorted(finals.items(), key=lambda kv: kv[1][:2])
+    goal, (pen, length, state) = ranked[0]
+    ties = [g for g, (p, _, _) in ranked[1:] if p == pen]
+    edges, trace, skipped = _unwind(parent, state, steps)
+    unasked = [tuple(t["unasked"]) for t in trace if "unasked" in t]
+    return Grounding(edges, goal, pen, skipped, unasked, bool(ties), ties, trace)
+
+
+def _unwind(parent, state, steps) -> tuple[list[Edge], list[dict], list[tuple[int, str]]]:
+    chunks = []
+    while True:
+        prev, edges, how = parent[state]
+        if prev is None:
+            break
+        chunks.append((prev, state, edges, how))
+        state = prev
+    chunks.reverse()
+    edges: list[Edge] = []
+    trace: list[dict] = []
+    skipped: list[tuple[int, str]] = []
+    for prev, cur, seg, how in chunks:
+        edges.extend(seg)
+        if not seg and prev[1] == cur[1]:  # stopping in the corridor
+            trace.append({"stop": cur[0]})
+            continue
+        if prev[1] == cur[1]:  # an edge no phrase asked for
+            trace.append({"unasked": list(seg[0])})
+            continue
+        k = prev[1]
+        if how == "skipped":
+            skipped.append((k, prev[0]))
+        trace.append({"phrase": steps[k].text, "from": prev[0], "to": cur[0], "how": how,
+                      "plan": [list(e) for e in seg]})
+    return edges, trace, skipped

@@ -1,0 +1,514 @@
+"""English directions -> route IR: the lark grammar (``directions.lark``) plus a Transformer.
+
+The grammar recognises route phrases ("the second door on your left", "at the end of the hall",
+"office 3") and groups them into clauses.  The Transformer turns each phrase into a small ``Part`` and
+each clause into IR steps (see :mod:`grammar.ir`); :func:`normalize` then fixes up what only the whole
+route shows (``turn left when you leave room 1`` = exit to the left).
+"""
+from __future__ import annotations
+
+import functools
+from pathlib import Path
+from typing import NamedTuple, Optional
+
+from lark import Lark, Token, Transformer, v_args
+from lark.exceptions import LarkError
+
+from agent.errors import BehavenavError
+from grammar.ir import LAST, Enter, Exit, Follow, Goal, PlaceRef, Route, Step, Turn
+
+GRAMMAR_PATH = Path(__file__).with_name("directions.lark")
+
+_NUMBER_WORDS = {"zero": 0, "one": 1, "two": 2, "three": 3, "four": 4, "five": 5, "six": 6,
+                 "seven": 7, "eight": 8, "nine": 9, "ten": 10}
+_ORDINALS = {"fir": 1, "fis": 1, "1st": 1, "sec": 2, "2nd": 2, "thi": 3, "3rd": 3, "fou": 4, "4th": 4,
+             "fif": 5, "5th": 5, "six": 6, "6th": 6, "sev": 7, "7th": 7, "eig": 8, "8th": 8,
+             "nin": 9, "9th": 9, "ten": 10, "10t": 10}
+_VERBS = {"EXIT": "exit", "ENTER": "enter", "TURN": "turn", "GO": "go", "FOLLOW": "follow",
+          "CROSS": "cross", "IS": "is", "REACH": "reach", "START": "start", "ASIDE": "aside"}
+_KINDS = {"OFFICE": "office", "ROOM": "room", "KITCHEN": "kitchen", "BATHROOM": "bathroom",
+          "MEETING": "meeting room"}
+#: verbs that never start a new step on their own ("is", "reach" only bind what surrounds them)
+_BINDING_VERBS = {"is", "reach"}
+
+
+class Part(NamedTuple):
+    """One recognised phrase: a tag, its value and its character span in the instruction."""
+
+    tag: str
+    value: object
+    start: int
+    end: int
+
+
+def _span(items) -> tuple[int, int]:
+    starts, ends = [], []
+    for item in items:
+        if isinstance(item, Token):
+            starts.append(item.start_pos)
+            ends.append(item.end_pos)
+        elif isinstance(item, Part):
+            starts.append(item.start)
+            ends.append(item.end)
+    return (min(starts), max(ends)) if starts else (0, 0)
+
+
+def _number(text: str) -> int:
+    text = text.lower()
+    return int(text) if text.isdigit() else _NUMBER_WORDS[text]
+
+
+def _ordinal(tok: Token) -> object:
+    if tok.type == "NEXT":
+        return 1
+    if tok.type == "LAST":
+        return LAST
+    if tok.type == "ANOTHER":
+        return "another"
+    return _ORDINALS.get(tok.value.lower()[:3], 1)
+
+
+def _side(tok: Token) -> str:
+    return {"LEFT": "left", "RIGHT": "right", "STRAIGHT": "straight",
+            "ACROSS_FROM": "across_from"}.get(tok.type, "across")
+
+
+@v_args(inline=True)
+class _ToParts(Transformer):
+    """Tree -> Parts (one per phrase) -> steps per clause."""
+
+    def __init__(self, text: str):
+        super().__init__()
+        self.text = text
+
+    def _part(self, tag: str, value: object, *items) -> Part:
+        return Part(tag, value, *_span(items))
+
+    def verb(self, tok):
+        return self._part("verb", _VERBS[tok.type], tok)
+
+    def side(self, tok):
+        return self._part("side", _side(tok), tok)
+
+    def ordinal(self, tok):
+        return self._part("ord", _ordinal(tok), tok)
+
+    def kind(self, tok):
+        return self._part("kind", _KINDS[tok.type], tok)
+
+    def place(self, first, number=None):
+        if isinstance(first, Token):  # PLACE_ID such as O-3
+            ident = first.value.upper()
+            kind = {"O": "office", "R": "room", "K": "kitchen", "B": "bathroom", "H": "hall"}[ident[0]]
+            digits = "".join(ch for ch in ident if ch.isdigit())
+            return self._part("place", PlaceRef(kind, digits, ident), first)
+        num = str(_number(number.value)) if number is not None else None
+        return self._part("place", PlaceRef(first.value, num), first, number)
+
+    def door(self, *items):
+        info = {"ordinal": None, "kind": None, "side": None}
+        for item in items:
+            if isinstance(item, Part):
+                if item.tag == "ord":
+                    info["ordinal"] = item.value
+                elif item.tag == "kind":
+                    info["kind"] = item.value
+                elif item.tag == "side":
+                    info["side"] = item.value
+        if info["kind"] is None and info["side"] is not None and not any(
+                isinstance(i, Token) for i in items):
+            return self._part("nth_side", info, *items)  # "the second left": a door or a corridor
+        return self._part("door", info, *items)
+
+    def count(self, num, what=None):
+        tag = what.tag if isinstance(what, Part) else "door" if what is not None else "number"
+        return self._part("count", (_number(num.value), tag), num, what)
+
+    def hall_ref(self, first, second=None):
+        if isinstance(first, Part):  # ordinal HALL
+            return self._part("hall", {"ref": None, "ordinal": first.value}, first, second)
+        num = str(_number(second.value)) if second is not None else None
+        ref = PlaceRef("hall", num) if num is not None else None
+        return self._part("hall", {"ref": ref, "ordinal": None}, first, second)
+
+    def corridor(self, *items):
+        info = {"ordinal": None, "side": None}
+        for item in items:
+            if isinstance(item, Part):
+                info["ordinal" if item.tag == "ord" else "side"] = item.value
+        return self._part("corridor", info, *items)
+
+    def junction(self, *items):
+        ords = [i.value for i in items if isinstance(i, Part)]
+        return self._part("junction", ords[0] if ords else None, *items)
+
+    def end(self, tok):
+        return self._part("end", None, tok)
+
+    def _relation(self, tag, tok, obj=None):
+        return self._part(tag, obj, tok, obj)
+
+    def at(self, tok, obj=None):
+        return self._relation("at", tok, obj)
+
+    def until(self, tok, obj=None):
+        return self._relation("until", tok, obj)
+
+    def through(self, tok, obj=None):
+        return self._relation("through", tok, obj)
+
+    def past(self, tok, obj=None):
+        return self._relation("past", tok, obj)
+
+    def before(self, tok, obj=None):
+        return self._relation("before", tok, obj)
+
+    def after(self, tok, obj=None):
+        return self._relation("after", tok, obj)
+
+    def to(self, tok, obj=None):
+        if obj is not None and obj.tag == "side":  # "exit to the left" is just a side
+            return obj
+        return self._relation("to", tok, obj)
+
+    def immediate(self, tok):
+        return self._part("immediate", None, tok)
+
+    def all_the_way(self, tok):
+        return self._part("until", Part("end", None, tok.start_pos, tok.end_pos), tok)
+
+    def away(self, tok):
+        return self._part("away", None, tok)
+
+    def clause(self, *parts):
+        return list(parts)
+
+    def sentence(self, *clauses):
+        return _sentence_steps([c for c in clauses if isinstance(c, list)], self.text)
+
+    def start(self, *sentences):
+        return [step for steps in sentences if isinstance(steps, list) for step in steps]
+
+
+# ------------------------------------------------------------------ clause -> steps
+
+_LANDMARK_RELATIONS = ("past", "before", "after")
+_LOCATIONS = ("end", "junction", "hall")
+
+
+def _sentence_steps(clauses: list[list[Part]], text: str) -> list[Step]:
+    """Steps of one sentence.  A clause that only says where ("at the end of the corridor,") belongs
+    to the next one; a remark ("if you pass the shoes ...", "office 9 has a printer") ends the sentence."""
+    steps: list[Step] = []
+    carry: list[Part] = []
+    for parts in clauses:
+        aside = next((i for i, p in enumerate(parts) if p.tag == "verb" and p.value == "aside"), None)
+        if aside is not None:
+            parts = parts[:aside]
+        parts = carry + _drop_intensifiers(_drop_start(parts))
+        carry = []
+        if parts and not any(p.tag == "verb" for p in parts) and all(
+                p.tag in ("at", "after", "before", "past", "immediate", "hall", "corridor", "end", "junction")
+                or (p.tag == "side" and p.value not in ("left", "right")) for p in parts):
+            carry = parts
+            continue
+        for group in _split(parts):
+            steps.extend(_group_steps(group, text))
+        if aside is not None:
+            break
+    return steps
+
+
+def _drop_start(parts: list[Part]) -> list[Part]:
+    """'start in room 2 and ...': where you start is not a step (the walk starts at --start)."""
+    for i, part in enumerate(parts):
+        if part.tag == "verb" and part.value == "start":
+            rest = parts[i + 1:]
+            nxt = next((j for j, p in enumerate(rest) if p.tag == "verb"), len(rest))
+            return parts[:i] + rest[nxt:]
+    return parts
+
+
+def _split(parts: list[Part]) -> list[list[Part]]:
+    """Cut a clause where a new verb follows content: 'take left out of office 3' -> [take left] [out of office 3]."""
+    groups: list[list[Part]] = [[]]
+    for part in parts:
+        cur = groups[-1]
+        if (part.tag == "verb" and part.value not in _BINDING_VERBS
+                and any(p.tag != "verb" for p in cur)
+                and not (part.value == "enter" and _turn_only(cur))
+                and not (part.value == "cross" and _turn_only(cur))):  # "turn right as you cross the hall"
+            groups.append([part])
+        else:
+            cur.append(part)
+    return [g for g in groups if g]
+
+
+def _turn_only(cur: list[Part]) -> bool:
+    """'turn right into office 6', 'turn right at the next door to enter room 1': one entry, not two steps."""
+    verbs = [p.value for p in cur if p.tag == "verb"]
+    return bool(verbs) and verbs[-1] in ("turn", "go", "follow") and all(
+        p.tag in ("verb", "side", "nth_side", "immediate", "ord", "door") + _LANDMARK_RELATIONS
+        or (p.tag in ("at", "to") and (p.value is None or p.value.tag in ("door", "side", "nth_side")))
+        for p in cur)
+
+
+def _drop_intensifiers(parts: list[Part]) -> list[Part]:
+    """'right past the clock', 'right before the vase': 'right' means 'just', not a side."""
+    out = []
+    for i, part in enumerate(parts):
+        nxt = parts[i + 1] if i + 1 < len(parts) else None
+        prev = parts[i - 1] if i else None
+        if (part.tag == "side" and part.value == "right" and nxt is not None
+                and nxt.tag in ("past", "before", "after", "at", "away", "immediate", "until")
+                and not (prev is not None and prev.tag == "verb" and prev.value in ("turn", "go", "follow", "exit"))):
+            if nxt.tag == "away":
+                out.append(Part("immediate", None, part.start, nxt.end))
+            continue
+        if part.tag != "away":
+            out.append(part)
+    return out
+
+
+class _Features:
+    """What one verb group says, pulled out of its phrases (nested ones included)."""
+
+    def __init__(self, group: list[Part]):
+        self.verbs = [p.value for p in group if p.tag == "verb"]
+        self.sides: list[str] = []
+        self.door: Optional[dict] = None
+        self.corridor: Optional[dict] = None
+        self.places: list[tuple[int, PlaceRef]] = []
+        self.hall: Optional[PlaceRef] = None
+        self.has_hall = False
+        self.at: Optional[str] = None
+        self.until: Optional[str] = None
+        self.through: Optional[str] = None
+        self.ordinal: object = None  # of a junction ("the second corner")
+        self.doors_passed: Optional[int] = None
+        self.immediate = any(p.tag == "immediate" for p in group)
+        landmark = False  # after "past the sofa", "on your left" and "the door" describe the sofa
+        side_landmark = False  # after "until you see the clock", "on your left" is the clock's
+        bound = False  # after "until"/"reach", a location is where the walk stops
+        for i, p in enumerate(group):
+            if p.tag == "verb":
+                if p.value == "reach":
+                    bound = side_landmark = True
+                elif p.value != "is":
+                    landmark = side_landmark = False
+                continue
+            if p.tag in _LANDMARK_RELATIONS or (p.tag == "side" and p.value == "across_from"):
+                if p.tag == "side" and not side_landmark:
+                    self.sides.append("across")
+                landmark = side_landmark = True
+                obj = p.value
+                if isinstance(obj, Part) and obj.tag == "count" and obj.value[1] == "door":
+                    self.doors_passed = obj.value[0]
+                continue
+            if p.tag == "count" and p.value[1] == "door":
+                self.doors_passed = p.value[0]
+                continue
+            rel = p.tag if p.tag in ("at", "until", "to", "through") else None
+            obj = p.value if rel else p
+            if rel == "until":
+                bound = side_landmark = True
+            elif rel == "to":
+                bound = True
+            if not isinstance(obj, Part):
+                continue
+            if rel == "through" and obj.tag not in _LOCATIONS + ("door", "nth_side"):
+                continue  # "through the photo and bike", "through the large room": landmarks
+            self._take(i, obj, rel, landmark, side_landmark, bound)
+
+    def _take(self, i: int, obj: Part, rel: Optional[str], landmark: bool, side_landmark: bool,
+              bound: bool) -> None:
+        tag = obj.tag
+        if tag == "side":
+            if not side_landmark:
+                self.sides.append("across" if obj.value == "across_from" else obj.value)
+        elif tag in ("door", "nth_side"):
+            if self.door is None and not landmark:
+                self.door = dict(obj.value, nth_side=(tag == "nth_side"))
+        elif tag == "corridor":
+            if self.corridor is None:
+                self.corridor = obj.value
+        elif tag == "place":
+            if not landmark:
+                self.places.append((i, obj.value))
+        elif tag in _LOCATIONS:
+            if tag == "hall":
+                self.has_hall = True
+                self.hall = self.hall or obj.value["ref"]
+            if tag == "junction" and obj.value is not None:
+                self.ordinal = obj.value
+            if rel == "through":
+                self.through = tag if tag != "end" else None
+            elif rel == "at" and not bound:
+                self.at = self.at or tag
+            elif bound or rel in ("until", "to"):
+                self.until = self.until or tag
+            elif rel is None and tag == "end":
+                self.at = self.at or tag
+
+    @property
+    def lr(self) -> list[str]:
+        out = [s for s in self.sides if s in ("left", "right")]
+        for info in (self.door, self.corridor):
+            if info and info.get("side") in ("left", "right") and not out:
+                out.append(info["side"])
+        return out
+
+
+def _group_steps(group: list[Part], text: str) -> list[Step]:
+    """The meaning of one verb group.  The order of the tests below is which reading wins."""
+    words = text[group[0].start:group[-1].end]
+    f = _Features(group)
+    verbs, lr = f.verbs, f.lr
+    across = "across" in f.sides or ("straight" in f.sides and "exit" in verbs)
+
+    if "exit" in verbs:
+        k = verbs.index("exit")
+        exit_at = next(i for i, p in enumerate(group) if p.tag == "verb" and p.value == "exit")
+        start_place = next((pl for i, pl in f.places if i > exit_at), None)
+        if "enter" in verbs[k:]:
+            enter_at = next(i for i, p in enumerate(group) if p.tag == "verb" and p.value == "enter")
+            later = [pl for i, pl in f.places if i > enter_at]
+            side = "across" if across else None
+            return [Exit(side or (lr[0] if lr else None), start_place, words),
+                    Enter(side, None, later[-1] if later else None, words)]
+        return [Exit("across" if across else (lr[0] if lr else None), start_place, words)]
+
+    door = f.door
+    dest = f.places[-1][1] if f.places else None
+    if door and door["nth_side"] and dest is None and "enter" not in verbs:
+        ordinal = None if door["ordinal"] == "another" else door["ordinal"]
+        return [Turn(door["side"], f.at, ordinal, f.immediate, f.hall, words)]
+    wants_in = "enter" in verbs or door is not None or dest is not None
+    if wants_in and (door is not None or dest is not None or not (f.corridor or f.has_hall)):
+        side = (door["side"] if door and door["side"] else None) or (lr[0] if lr else None)
+        if side is None and ("across" in f.sides or "straight" in f.sides):
+            side = "across"
+        ordinal = door["ordinal"] if door else None
+        if ordinal == "another":
+            ordinal = None
+        if dest is None and door and door["kind"] not in (None, "room"):
+            dest = PlaceRef(door["kind"])
+        if door is None and dest is not None and side is None and "enter" not in verbs:
+            return [Goal(dest, words)]
+        return [Enter(side, ordinal, dest, words)]
+
+    crossing = "cross" in verbs or f.through is not None or (across and f.has_hall)
+    if crossing or ("enter" in verbs and f.has_hall and not lr):
+        where = "junction" if f.through == "junction" and not f.has_hall and "cross" not in verbs else "hall"
+        if lr:
+            return [Turn(lr[0], "hall" if where == "hall" else None, None, f.immediate, f.hall, words)]
+        if "enter" in verbs and not crossing:
+            return [Follow(until="hall", hall=f.hall, text=words)]
+        return [Follow(through=where, hall=f.hall, text=words)]
+
+    if lr and verbs and all(v == "is" for v in verbs) and not (f.at or f.corridor or f.has_hall):
+        return [Enter(lr[0], None, None, words)]  # "it will be on the right"
+    if lr and (verbs or f.at or f.until or f.immediate or f.ordinal or f.corridor):
+        ordinal = f.ordinal
+        if ordinal is None and f.corridor and f.corridor.get("ordinal") is not None:
+            ordinal = f.corridor["ordinal"]
+        if ordinal == "another":
+            ordinal = None
+        where = f.at or f.until
+        return [Turn(lr[0], where, ordinal, f.immediate, f.hall, words)]
+
+    if f.until is not None or f.doors_passed is not None:
+        return [Follow(until=f.until, doors=f.doors_passed, hall=f.hall, text=words)]
+    if not verbs:
+        return []  # "... the clock to your right": a side with no verb describes a landmark
+    return [Follow(text=words)] if verbs or f.sides else []
+
+
+# ------------------------------------------------------------------ route-level fix-ups
+
+def normalize(steps: list[Step]) -> list[Step]:
+    """Merge what belongs together across clauses.
+
+    * ``turn left when you leave room 1`` / ``exit the office and take a left`` -> one Exit(left)
+    * a second "exit" (``walk into hall 0, exit on the right``) is a turn, not leaving a room
+    * ``... enter the first door on the left. This is Room 6`` names the place of that door
+    * plain ``go straight``/``continue`` steps carry no constraint and are dropped
+    """
+    out: list[Step] = []
+    first_exit = next((i for i, s in enumerate(steps) if isinstance(s, Exit)), None)
+    if first_exit:  # "The kitchen is next door. Exit room 4 and ...": the destination, said first
+        head = [Goal(s.place, s.text) for s in steps[:first_exit] if isinstance(s, (Enter, Goal)) and s.place]
+        steps = [s for s in steps[:first_exit] if not isinstance(s, (Enter, Goal))] + steps[first_exit:] + head
+    for step in steps:
+        if isinstance(step, Follow) and step == Follow(text=step.text):
+            continue
+        prev = out[-1] if out else None
+        if isinstance(step, Exit):
+            if any(isinstance(s, Exit) for s in out) or (out and not _only_turn(out)):
+                if step.side in ("left", "right"):
+                    out.append(Turn(step.side, text=step.text))
+                continue
+            if isinstance(prev, Turn) and step.side is None:
+                out[-1] = Exit(prev.side, step.place, f"{prev.text} {step.text}")
+                continue
+        if (isinstance(step, Turn) and isinstance(prev, Exit) and prev.side is None and len(out) == 1
+                and step.at is None and step.ordinal is None):
+            out[-1] = Exit(step.side, prev.place, f"{prev.text} {step.text}")
+            continue
+        if isinstance(step, Enter) and isinstance(prev, Enter) and step.ordinal is None and (
+                step.place is None or step.place.kind == "room" and step.place.number is None):
+            continue  # "... the next room on the right and enter", "take a right into that room"
+        if isinstance(step, (Goal, Enter)) and isinstance(prev, Enter) and step.place is not None \
+                and (isinstance(step, Goal) or (step.side is None and step.ordinal is None)):
+            if prev.place is None:  # "enter the first door on the left. This is Room 6"
+                out[-1] = Enter(prev.side, prev.ordinal, step.place, f"{prev.text} {step.text}")
+                continue
+            if prev.place == step.place:
+                continue
+        if isinstance(step, Goal) and isinstance(prev, Goal) and prev.place == step.place:
+            continue
+        if (isinstance(step, Enter) and step.place is None and step.ordinal is None and step.side
+                and isinstance(prev, (Enter, Goal)) and prev.place is not None
+                and getattr(prev, "side", None) is None and getattr(prev, "ordinal", None) is None):
+            out[-1] = Enter(step.side, None, prev.place, f"{prev.text} {step.text}")  # "... It is on the right"
+            continue
+        out.append(step)
+    # "enter a large, open area called Hall-0": a bare "enter" that leads nowhere in particular
+    return [s for i, s in enumerate(out)
+            if not (isinstance(s, Enter) and s == Enter(text=s.text) and i < len(out) - 1)]
+
+
+def _only_turn(steps: list[Step]) -> bool:
+    return len(steps) == 1 and isinstance(steps[0], Turn) and steps[0].at is None and steps[0].ordinal is None
+
+
+# ------------------------------------------------------------------ entry points
+
+@functools.lru_cache(maxsize=1)
+def parser() -> Lark:
+    """The compiled LALR parser (built once per process: compiling costs far more than parsing)."""
+    return Lark(GRAMMAR_PATH.read_text(encoding="utf-8"), parser="lalr", lexer="contextual",
+                maybe_placeholders=False)
+
+
+def parse_tree(text: str):
+    """The raw lark tree (for ``--explain`` and debugging)."""
+    return parser().parse(text)
+
+
+def parse(text: str) -> Route:
+    """English directions -> Route.  Raises BehavenavError for input with no route words."""
+    if not isinstance(text, str):
+        raise BehavenavError("an instruction must be text")
+    if not text.strip():
+        raise BehavenavError("empty instruction: say where to go, e.g. 'exit the office and turn left'")
+    try:
+        tree = parser().parse(text)
+    except LarkError as exc:  # the grammar is total over its tokens; this is a safety net
+        raise BehavenavError(f"could not parse the instruction: {str(exc).splitlines()[0]}") from None
+    steps = normalize(_ToParts(text).transform(tree))
+    if not steps:
+        raise BehavenavError(
+            f"no directions found in {text.strip()[:60]!r}: expected words like 'exit', 'turn left', "
+            "'enter the second door on the right', 'go to office 3'")
+    return Route(tuple(steps), text)

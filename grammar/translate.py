@@ -1,0 +1,95 @@
+"""One instruction in, one result out: parse, check names, ground, decide.
+
+Used by the CLI (``behavenav translate``) and the benchmark, so both judge the same thing.
+"""
+from __future__ import annotations
+
+from typing import Optional, Union
+
+import networkx as nx
+
+from agent.errors import BehavenavError
+from grammar.ground import GraphIndex, Grounding, ground, index
+from grammar.ir import Enter, Exit, Follow, Goal, Route, Turn, route_to_dict
+from grammar.parse import parse
+
+
+def _check_names(route: Route, gi: GraphIndex) -> None:
+    """Unknown destinations are an error before any walking: 'office 99' on a map without it."""
+    for step in route.steps:
+        place = getattr(step, "place", None)
+        if place is None or isinstance(step, Exit) or place.kind == "hall":
+            continue
+        if not gi.places.matches(place):
+            raise BehavenavError(f"unknown place {str(place)!r} in {step.text!r}; places on this map: "
+                                 f"{gi.places.known()}")
+
+
+def _why(step, node: str, gi: GraphIndex) -> str:
+    """A short reason a phrase could not be followed at ``node``."""
+    if isinstance(step, Exit):
+        return f"{node} has no door that way" if gi.is_place(node) else "not in a room"
+    if isinstance(step, Turn):
+        return f"no {step.side} turn ahead of {node}"
+    if isinstance(step, Enter):
+        what = f"{step.place}" if step.place else "such a door"
+        return f"no walk from {node} reaches {what}" + (f" on the {step.side}" if step.side else "")
+    if isinstance(step, Follow):
+        return f"the corridor ahead of {node} does not go that way"
+    if isinstance(step, Goal):
+        return f"{step.place} cannot be reached from {node}"
+    return "no way to do it"
+
+
+def _impossible(found: Grounding, route: Route) -> Optional[str]:
+    """With no destination named, the route words are all there is: a turn the map does not allow
+    (leaving a room to the left when its door opens right) is an error, not a hint to bend."""
+    for entry in found.trace:
+        if str(entry.get("how", "")).startswith("no door to the"):
+            side = entry["how"].rsplit(" ", 1)[-1]
+            return (f"could not follow {entry['phrase']!r} from {entry['from']}: "
+                    f"{entry['from']} has no door to the {side}")
+    return None
+
+
+def translate(text: str, graph: Union[nx.DiGraph, GraphIndex], start: str, *, explain: bool = False) -> dict:
+    """English -> ``{"instruction", "plan", "goal", "error", "ambiguous"}`` (+ ``ir``, ``trace``).
+
+    A plan is given only when every phrase could be followed (perhaps loosely); otherwise ``error``
+    names the first phrase that could not be followed and where, and the plan is empty."""
+    gi = index(graph)
+    result: dict = {"instruction": text, "plan": [], "goal": None, "error": None, "ambiguous": False}
+    route: Optional[Route] = None
+    try:
+        route = parse(text)
+        _check_names(route, gi)
+        found: Grounding = ground(route, gi, start)
+    except BehavenavError as exc:
+        result["error"] = str(exc)
+        if explain:
+            result["ir"] = route_to_dict(route) if route else None
+            result["trace"] = []
+        return result
+    if found.skipped or found.unasked or found.goal is None:
+        if found.skipped:
+            k, node = found.skipped[0]
+            step = route.steps[k]
+            result["error"] = f"could not follow {step.text!r} from {node}: {_why(step, node, gi)}"
+        elif found.unasked:
+            u, b, v = found.unasked[0]
+            result["error"] = (f"the directions leave out a step: the nearest walk that fits needs "
+                               f"'{b}' from {u} to {v}, which no phrase asks for")
+        else:
+            result["error"] = f"no walk from {start} reaches a place"
+    elif route.destination() is None and (bad := _impossible(found, route)):
+        result["error"] = bad
+    else:
+        result["plan"] = [list(e) for e in found.edges]
+        result["goal"] = found.goal
+        result["ambiguous"] = found.ambiguous
+    if explain:
+        result["ir"] = route_to_dict(route)
+        result["trace"] = {"walk": found.trace, "penalty": found.penalty / 100,
+                           "best_goal": found.goal, "alternatives": found.alternatives,
+                           "best_plan": [list(e) for e in found.edges]}
+    return result
