@@ -8,11 +8,21 @@ route shows (``turn left when you leave room 1`` = exit to the left).
 from __future__ import annotations
 
 import functools
+import re
+import string
 from pathlib import Path
 from typing import NamedTuple, Optional
 
 from lark import Lark, Token, Transformer, v_args
 from lark.exceptions import LarkError
+from lark.lexer import Lexer
+
+try:  # the regex parser, to find which characters a terminal can start with
+    import re._constants as _C
+    import re._parser as _sre
+except ImportError:  # Python 3.10
+    import sre_constants as _C  # type: ignore[no-redef]
+    import sre_parse as _sre  # type: ignore[no-redef]
 
 from agent.errors import BehavenavError
 from grammar.ir import LAST, Enter, Exit, Follow, Goal, PlaceRef, Route, Step, Turn
@@ -75,35 +85,32 @@ def _side(tok: Token) -> str:
 
 @v_args(inline=True)
 class _ToParts(Transformer):
-    """Tree -> Parts (one per phrase) -> steps per clause."""
+    """Tree -> Parts (one per phrase), grouped by clause and sentence.  Stateless, so lark can run
+    it while parsing (no tree is built)."""
 
-    def __init__(self, text: str):
-        super().__init__()
-        self.text = text
-
-    def _part(self, tag: str, value: object, *items) -> Part:
+    def _mk(self, tag: str, value: object, *items) -> Part:
         return Part(tag, value, *_span(items))
 
     def verb(self, tok):
-        return self._part("verb", _VERBS[tok.type], tok)
+        return self._mk("verb", _VERBS[tok.type], tok)
 
     def side(self, tok):
-        return self._part("side", _side(tok), tok)
+        return self._mk("side", _side(tok), tok)
 
     def ordinal(self, tok):
-        return self._part("ord", _ordinal(tok), tok)
+        return self._mk("ord", _ordinal(tok), tok)
 
     def kind(self, tok):
-        return self._part("kind", _KINDS[tok.type], tok)
+        return self._mk("kind", _KINDS[tok.type], tok)
 
     def place(self, first, number=None):
         if isinstance(first, Token):  # PLACE_ID such as O-3
             ident = first.value.upper()
             kind = {"O": "office", "R": "room", "K": "kitchen", "B": "bathroom", "H": "hall"}[ident[0]]
             digits = "".join(ch for ch in ident if ch.isdigit())
-            return self._part("place", PlaceRef(kind, digits, ident), first)
+            return self._mk("place", PlaceRef(kind, digits, ident), first)
         num = str(_number(number.value)) if number is not None else None
-        return self._part("place", PlaceRef(first.value, num), first, number)
+        return self._mk("place", PlaceRef(first.value, num), first, number)
 
     def door(self, *items):
         info = {"ordinal": None, "kind": None, "side": None}
@@ -117,36 +124,36 @@ class _ToParts(Transformer):
                     info["side"] = item.value
         if info["kind"] is None and info["side"] is not None and not any(
                 isinstance(i, Token) for i in items):
-            return self._part("nth_side", info, *items)  # "the second left": a door or a corridor
-        return self._part("door", info, *items)
+            return self._mk("nth_side", info, *items)  # "the second left": a door or a corridor
+        return self._mk("door", info, *items)
 
     def count(self, num, what=None):
         tag = what.tag if isinstance(what, Part) else "door" if what is not None else "number"
-        return self._part("count", (_number(num.value), tag), num, what)
+        return self._mk("count", (_number(num.value), tag), num, what)
 
     def hall_ref(self, first, second=None):
         if isinstance(first, Part):  # ordinal HALL
-            return self._part("hall", {"ref": None, "ordinal": first.value}, first, second)
+            return self._mk("hall", {"ref": None, "ordinal": first.value}, first, second)
         num = str(_number(second.value)) if second is not None else None
         ref = PlaceRef("hall", num) if num is not None else None
-        return self._part("hall", {"ref": ref, "ordinal": None}, first, second)
+        return self._mk("hall", {"ref": ref, "ordinal": None}, first, second)
 
     def corridor(self, *items):
         info = {"ordinal": None, "side": None}
         for item in items:
             if isinstance(item, Part):
                 info["ordinal" if item.tag == "ord" else "side"] = item.value
-        return self._part("corridor", info, *items)
+        return self._mk("corridor", info, *items)
 
     def junction(self, *items):
         ords = [i.value for i in items if isinstance(i, Part)]
-        return self._part("junction", ords[0] if ords else None, *items)
+        return self._mk("junction", ords[0] if ords else None, *items)
 
     def end(self, tok):
-        return self._part("end", None, tok)
+        return self._mk("end", None, tok)
 
     def _relation(self, tag, tok, obj=None):
-        return self._part(tag, obj, tok, obj)
+        return self._mk(tag, obj, tok, obj)
 
     def at(self, tok, obj=None):
         return self._relation("at", tok, obj)
@@ -172,22 +179,22 @@ class _ToParts(Transformer):
         return self._relation("to", tok, obj)
 
     def immediate(self, tok):
-        return self._part("immediate", None, tok)
+        return self._mk("immediate", None, tok)
 
     def all_the_way(self, tok):
-        return self._part("until", Part("end", None, tok.start_pos, tok.end_pos), tok)
+        return self._mk("until", Part("end", None, tok.start_pos, tok.end_pos), tok)
 
     def away(self, tok):
-        return self._part("away", None, tok)
+        return self._mk("away", None, tok)
 
     def clause(self, *parts):
         return list(parts)
 
     def sentence(self, *clauses):
-        return _sentence_steps([c for c in clauses if isinstance(c, list)], self.text)
+        return [c for c in clauses if isinstance(c, list)]
 
     def start(self, *sentences):
-        return [step for steps in sentences if isinstance(steps, list) for step in steps]
+        return [s for s in sentences if isinstance(s, list)]
 
 
 # ------------------------------------------------------------------ clause -> steps
@@ -484,16 +491,113 @@ def _only_turn(steps: list[Step]) -> bool:
 
 # ------------------------------------------------------------------ entry points
 
+_ASCII_LOWER = str.maketrans(string.ascii_uppercase, string.ascii_lowercase)
+#: where a token may start: a run of letters, a run of digits, or one other visible character
+_STARTS = re.compile(r"[a-z']+|[0-9]+|[^\sa-z0-9']|\n")
+
+
+class KeywordLexer(Lexer):
+    """A scanner over the grammar's own terminals that never makes tokens for filler words.
+
+    Lark's lexers try every terminal at every token and make a token even for ignored words; most
+    words in directions are filler, so this scanner looks only at word starts, tries only the
+    terminals that can begin with that word's first letter, and skips what matches none.  The
+    vocabulary stays in ``directions.lark``: the regexes are built from its terminals, in lark's
+    own order (priority, then length), minus WORD and %ignore."""
+
+    def __init__(self, lexer_conf):
+        terminals = [t for t in lexer_conf.terminals if t.name not in lexer_conf.ignore]
+        terminals.sort(key=lambda t: (-t.priority, -t.pattern.max_width, t.name))
+        by_char: dict[str, list[str]] = {}
+        for t in terminals:
+            chars = _first_chars(t.pattern.value)
+            for c in chars if chars is not None else _ALL_CHARS:
+                by_char.setdefault(c, []).append(rf"(?P<{t.name}>{t.pattern.value})")
+        self.by_char = {c: re.compile("|".join(alts)) for c, alts in by_char.items()}
+
+    def lex(self, data: str):
+        text = data.translate(_ASCII_LOWER)  # same length, so positions match ``data``
+        end = 0
+        by_char = self.by_char
+        for m in _STARTS.finditer(text):
+            pos = m.start()
+            if pos < end:
+                continue
+            rx = by_char.get(text[pos])
+            if rx is None:
+                continue
+            k = rx.match(text, pos)
+            if k is None:
+                continue
+            end = k.end()
+            yield Token(k.lastgroup, data[pos:end], pos, end_pos=end)
+
+
+_ALL_CHARS = set(string.ascii_lowercase + string.digits + string.punctuation + "\n")
+
+
+def _first_chars(pattern: str) -> Optional[set[str]]:
+    """The characters a match of ``pattern`` can start with (None: could be anything)."""
+    chars, nullable = _first(list(_sre.parse(pattern)))
+    return None if chars is None or nullable else chars
+
+
+def _first(items) -> tuple[Optional[set[str]], bool]:
+    chars: set[str] = set()
+    for op, av in items:
+        if op is _C.LITERAL:
+            return chars | {chr(av)}, False
+        if op is _C.IN:
+            for o, a in av:
+                if o is _C.LITERAL:
+                    chars.add(chr(a))
+                elif o is _C.RANGE:
+                    chars.update(chr(x) for x in range(a[0], a[1] + 1))
+                elif o is _C.CATEGORY and a is _C.CATEGORY_DIGIT:
+                    chars.update(string.digits)
+                else:
+                    return None, False
+            return chars, False
+        if op is _C.SUBPATTERN or op is _C.BRANCH:
+            alts = [av[3]] if op is _C.SUBPATTERN else av[1]
+            nullable = False
+            for alt in alts:
+                f, n = _first(list(alt))
+                if f is None:
+                    return None, False
+                chars |= f
+                nullable |= n
+            if not nullable:
+                return chars, False
+        elif op is _C.MAX_REPEAT or op is _C.MIN_REPEAT:
+            lo, _, sub = av
+            f, n = _first(list(sub))
+            if f is None:
+                return None, False
+            chars |= f
+            if lo > 0 and not n:
+                return chars, False
+        elif op is not _C.AT and op is not _C.ASSERT and op is not _C.ASSERT_NOT:
+            return None, False
+    return chars, True
+
+
 @functools.lru_cache(maxsize=1)
 def parser() -> Lark:
     """The compiled LALR parser (built once per process: compiling costs far more than parsing)."""
-    return Lark(GRAMMAR_PATH.read_text(encoding="utf-8"), parser="lalr", lexer="contextual",
-                maybe_placeholders=False)
+    return Lark(GRAMMAR_PATH.read_text(encoding="utf-8"), parser="lalr", lexer=KeywordLexer,
+                transformer=_ToParts(), maybe_placeholders=False)
 
 
 def parse_tree(text: str):
     """The raw lark tree (for ``--explain`` and debugging)."""
-    return parser().parse(text)
+    return _tree_parser().parse(text)
+
+
+@functools.lru_cache(maxsize=1)
+def _tree_parser() -> Lark:
+    return Lark(GRAMMAR_PATH.read_text(encoding="utf-8"), parser="lalr", lexer=KeywordLexer,
+                maybe_placeholders=False)
 
 
 def parse(text: str) -> Route:
@@ -503,10 +607,10 @@ def parse(text: str) -> Route:
     if not text.strip():
         raise BehavenavError("empty instruction: say where to go, e.g. 'exit the office and turn left'")
     try:
-        tree = parser().parse(text)
+        sentences = parser().parse(text)
     except LarkError as exc:  # the grammar is total over its tokens; this is a safety net
         raise BehavenavError(f"could not parse the instruction: {str(exc).splitlines()[0]}") from None
-    steps = normalize(_ToParts(text).transform(tree))
+    steps = normalize([step for clauses in sentences for step in _sentence_steps(clauses, text)])
     if not steps:
         raise BehavenavError(
             f"no directions found in {text.strip()[:60]!r}: expected words like 'exit', 'turn left', "
