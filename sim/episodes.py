@@ -197,17 +197,16 @@ def sample_episode(plan: FloorPlan, behavior: str, seed: int = 0, graph: nx.DiGr
     check_behavior(behavior)
     g = behavioral_graph(plan) if graph is None else graph
     edges = edges_of(g, behavior)
+    key = [seed, BEHAVIORS.index(behavior)]
     if edge is None:
         if not edges:
             raise BehavenavError(f"this plan (seed {plan.seed}) has no {behavior!r} edge; "
                                  f"pick a plan with one or another behavior of: {' '.join(BEHAVIORS)}")
-        rng = np.random.default_rng([seed, BEHAVIORS.index(behavior)])
-        edge = edges[int(rng.integers(len(edges)))]
-    else:
-        if tuple(edge) not in edges:
-            raise BehavenavError(f"edge {edge!r} is not a {behavior!r} edge of this plan")
-        rng = np.random.default_rng([seed, BEHAVIORS.index(behavior)])
-    start, goal = _SAMPLERS[FAMILY_OF[behavior]](plan, g, tuple(edge), rng)
+        edge = edges[int(np.random.default_rng(key + [0]).integers(len(edges)))]
+    elif tuple(edge) not in edges:
+        raise BehavenavError(f"edge {edge!r} is not a {behavior!r} edge of this plan")
+    # poses from their own stream: the same edge and seed give the same episode, chosen or drawn
+    start, goal = _SAMPLERS[FAMILY_OF[behavior]](plan, g, tuple(edge), np.random.default_rng(key + [1]))
     return Episode(behavior, (edge[0], edge[1]), start, goal, subgoal_one_hot(behavior), seed)
 
 

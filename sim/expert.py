@@ -21,6 +21,7 @@ from sim.spline import SmoothPath
 FEED_AHEAD = 0.1       # m ahead along the route: whose tangent gives the direction of travel
 K_TRACK = 2.0          # 1/s, pull towards the closest route point
 HEADING_AHEAD = 0.5    # m ahead along the route: whose tangent the body faces
+FACE_LIMIT = math.radians(50)   # the body faces at most this far from the direction of travel
 TURN_ENTER = math.radians(60)   # heading error that makes the expert stop and turn on the spot ...
 TURN_EXIT = math.radians(15)    # ... until the error is this small again
 K_HEADING = 2.5        # 1/s, heading gain (K * CONTROL_DT well below 1: no overshoot)
@@ -71,31 +72,42 @@ class Expert:
                 return (0.0, 0.0, 0.0)
             return (0.0, 0.0, _clip(K_HEADING * err, MAX_OMEGA))
 
-        ahead = self._index_at(p.s[self.k] + HEADING_AHEAD)
-        err = _wrap(float(p.heading[ahead]) - th) if len(p.s) > 1 else 0.0
-        if abs(err) > TURN_ENTER:
+        # t: direction of travel (tangent just ahead); the body faces the tangent further ahead, but
+        # never more than FACE_LIMIT away from t, so that it never has to drive backwards
+        t = float(p.heading[self._index_at(p.s[self.k] + FEED_AHEAD)]) if len(p.s) > 1 else th
+        ahead = float(p.heading[self._index_at(p.s[self.k] + HEADING_AHEAD)]) if len(p.s) > 1 else th
+        face = t + _clip(_wrap(ahead - t), FACE_LIMIT)
+        travel_err = _wrap(t - th)
+        if abs(travel_err) > TURN_ENTER:
             self.turning = True
-        elif abs(err) < TURN_EXIT:
+        elif abs(travel_err) < TURN_EXIT:
             self.turning = False
-        omega = _clip(K_HEADING * err, MAX_OMEGA)
         if self.turning:
-            return (0.0, 0.0, omega)
+            return (0.0, 0.0, _clip(K_HEADING * travel_err, MAX_OMEGA))
+        err = _wrap(face - th)
+        omega = _clip(K_HEADING * err, MAX_OMEGA)
 
-        # feed-forward along the tangent just ahead, feedback towards the closest route point: tracks
-        # the route itself, where a carrot would cut the inside of bends (and door frames)
-        t = float(p.heading[self._index_at(p.s[self.k] + FEED_AHEAD)])
+        # feed-forward along t, feedback towards the closest route point: tracks the route itself,
+        # where a carrot would cut the inside of bends (and door frames)
         ex, ey = p.xy[self.k, 0] - x, p.xy[self.k, 1] - y
-        kappa = float(self._curv[self.k:self._index_at(p.s[self.k] + 1.0) + 1].max())
         v = min(MAX_VX,
-                0.8 * MAX_OMEGA / max(kappa, 1e-6),            # bends: the body must keep turning with it
+                self._bend_speed(),                            # bends: slow down in time for them
                 math.sqrt(2 * DECEL * to_end) + 0.05,          # the goal: arrive without overshoot
-                MAX_VX * max(0.25, math.cos(err)))             # misaligned: go gently
+                MAX_VX * max(0.25, math.cos(travel_err)))      # misaligned: go gently
         wx, wy = v * math.cos(t) + K_TRACK * ex, v * math.sin(t) + K_TRACK * ey
         c, s = math.cos(th), math.sin(th)
         vx, vy = c * wx + s * wy, -s * wx + c * wy
         vx = max(vx, 0.0)
         scale = min(1.0, MAX_VX / vx if vx > MAX_VX else 1.0, MAX_VY / abs(vy) if abs(vy) > MAX_VY else 1.0)
         return (vx * scale, vy * scale, omega)
+
+    def _bend_speed(self) -> float:
+        """Fastest speed from which every bend in the next metre can be taken at 0.8 * MAX_OMEGA,
+        braking at DECEL on the way."""
+        p = self.path
+        j = self._index_at(p.s[self.k] + 1.0) + 1
+        bend = 0.8 * MAX_OMEGA / np.maximum(self._curv[self.k:j], 1e-6)
+        return float(np.sqrt(bend ** 2 + 2 * DECEL * (p.s[self.k:j] - p.s[self.k])).min())
 
 
 def _clip(v: float, limit: float) -> float:

@@ -184,7 +184,8 @@ def plan_route(plan: FloorPlan, start: Point, goal: Point, *, seed: int = 0, mar
 
 def _shortcut(route: np.ndarray, cmap: ClearanceMap, free: np.ndarray, cost: np.ndarray,
               rng: np.random.Generator, attempts: int) -> list[Point]:
-    """Replace sub-paths of ``route`` by straight segments that are valid and cheaper.
+    """Replace sub-paths of ``route`` (between vertices, or between points inside edges) by straight
+    segments that are valid and cheaper.
 
     RRT* stopped early leaves zig-zags; a cost-aware shortcut straightens them without pulling the
     route out of the middle of a corridor (that would cost more) -- plain length shortcuts would.
@@ -207,19 +208,38 @@ def _shortcut(route: np.ndarray, cmap: ClearanceMap, free: np.ndarray, cost: np.
 
     pts = list(route)
     edge = [seg_cost(a, b) for a, b in zip(pts[:-1], pts[1:])]
-    for _ in range(attempts):
+    for attempt in range(attempts):
         if len(pts) < 3:
             break
-        a, b = sorted(rng.choice(len(pts), size=2, replace=False))
-        if b - a < 2:
+        if attempt % 2 == 0:       # vertex to vertex: drops whole detours
+            a, b = sorted(rng.choice(len(pts), size=2, replace=False))
+            if b - a < 2:
+                continue
+            i, j, _ = samples(pts[a], pts[b])
+            if not free[i, j].all():
+                continue
+            c = seg_cost(pts[a], pts[b])
+            if c < sum(edge[a:b]) - 1e-9:
+                pts[a + 1:b] = []
+                edge[a:b] = [c]
             continue
-        i, j, _ = samples(pts[a], pts[b])
+        # between points inside two edges: cuts spikes and corners that vertices alone cannot
+        cum = np.concatenate([[0.0], np.cumsum([np.linalg.norm(q - p) for p, q in zip(pts[:-1], pts[1:])])])
+        sa, sb = np.sort(rng.uniform(0.0, cum[-1], 2))
+        a = min(int(np.searchsorted(cum, sa, side="right")) - 1, len(pts) - 2)
+        b = min(int(np.searchsorted(cum, sb, side="right")) - 1, len(pts) - 2)
+        if a == b:
+            continue
+        pa = pts[a] + (pts[a + 1] - pts[a]) * ((sa - cum[a]) / max(cum[a + 1] - cum[a], 1e-12))
+        pb = pts[b] + (pts[b + 1] - pts[b]) * ((sb - cum[b]) / max(cum[b + 1] - cum[b], 1e-12))
+        i, j, _ = samples(pa, pb)
         if not free[i, j].all():
             continue
-        c = seg_cost(pts[a], pts[b])
-        if c < sum(edge[a:b]) - 1e-9:
-            pts[a + 1:b] = []
-            edge[a:b] = [c]
+        head, mid, tail = seg_cost(pts[a], pa), seg_cost(pa, pb), seg_cost(pb, pts[b + 1])
+        old = seg_cost(pa, pts[a + 1]) + sum(edge[a + 1:b]) + seg_cost(pts[b], pb)
+        if mid < old - 1e-9:
+            pts[a + 1:b + 1] = [pa, pb]
+            edge[a:b + 1] = [head, mid, tail]
     return [(float(x), float(y)) for x, y in pts]
 
 

@@ -52,16 +52,14 @@ def test_routes_and_splines_keep_clear_of_walls(plan):
 
 
 def test_corridor_routes_keep_to_the_middle(plan):
-    # office to office on the same side: the shortest route would hug that wall of the corridor
-    a, b = max(((a, b) for a in plan.offices for b in plan.offices
-                if a.door.corridor == b.door.corridor and a.door.normal == b.door.normal),
-               key=lambda ab: ab[1].door.s - ab[0].door.s)
-    assert b.door.s - a.door.s >= 6
-    c = plan.corridor(a.door.corridor)
-    path = smooth(plan, plan_route(plan, a.rect.center, b.rect.center, seed=3))
-    s_lat = np.array([(x, y - c.c) if c.axis == "x" else (y, x - c.c) for x, y in path.xy])
-    mid = np.abs(s_lat[(s_lat[:, 0] > a.door.s + 1.5) & (s_lat[:, 0] < b.door.s - 1.5), 1])
-    assert len(mid) > 20 and mid.mean() < 0.3    # length-only RRT* gives about 0.4 here
+    # from near the left wall to near the left wall 12 m on: the shortest route would hug that wall
+    c = max(plan.corridors, key=lambda k: k.s1 - k.s0)
+    a, b = c.point(c.s0 + 4, 0.55), c.point(c.s0 + 16, 0.55)
+    for seed in range(3):
+        path = smooth(plan, plan_route(plan, a, b, seed=seed))
+        lat = np.abs([(y - c.c) if c.axis == "x" else (c.c - x) for x, y in path.xy])
+        mid = lat[len(lat) // 4: -len(lat) // 4]
+        assert mid.max() < 0.35 and mid.mean() < 0.25, seed   # weight=0 (length only) gives 0.55
 
 
 def test_same_seed_same_route_other_seed_other_route(plan):
