@@ -47,10 +47,14 @@ END_IN_CORRIDOR = 40  # the words stop in a corridor: the walk may stop there to
 EXIT_ACROSS = 30  # "exit the room" with nothing else: the door across is the only place to be
 
 _SIDE_DOOR = {"left": ("iol",), "right": ("ior",), None: ("iol", "ior")}
-_SIDE_TURN = {"left": ("ccl", "chl"), "right": ("ccr", "chr"), "straight": ("ccc", "chs")}
+_SIDE_TURN = {"left": ("ccl", "chl"), "right": ("ccr", "chr"), "straight": ("ccc", "chs"),
+              None: ("ccl", "ccr", "chl", "chr")}
 NO_BACK = "*"  # after walking past doors: no door at the current node counts any more
 STOP = "stop"  # the walk ends here, in a corridor
-IN_HALL = "hall"  # just crossed a hall (chs/chl/chr): "walk through the hall" is already done
+#: After a turn, ``back`` holds the turn's behavior, so a phrase that restates it ("cross Hall-0 to the
+#: left. Enter the corridor on the left") can be recognised as already done.
+TURNS = ("ccc", "ccl", "ccr", "chs", "chl", "chr")
+HALL_TURNS = ("chs", "chl", "chr")
 
 
 @dataclass(frozen=True)
@@ -161,7 +165,7 @@ def _numbered(gi: GraphIndex, chain, side: Optional[str], back: Optional[str], s
     seen_wanted = 0
     for i, (x, _, passes) in enumerate(chain):
         o = gi.out[x]
-        if i == 0 and back not in (None, IN_HALL):
+        if i == 0 and back is not None and back not in TURNS:
             continue
         doors = [(b, o[b]) for b in ("iol", "ior") if b in o and o[b] != start]
         if not doors:
@@ -225,6 +229,8 @@ def _turn(step: Turn, gi: GraphIndex, node: str, back, start: str) -> list[Segme
             pen = WHERE_OFF if step.at or step.ordinal else 0
             segs.append(Segment(((node, b, o[b]),), o[b], node, pen, "out of the room"))
         return segs
+    if back in TURNS and step.side is not None and back[2] == step.side[0] and not step.ordinal:
+        segs.append(Segment((), node, back, 10, "just did"))  # "cross the hall to the left. Take the left corridor"
     chain = gi.chain(node)
     turns = _SIDE_TURN.get(step.side, ())
     offers = [i for i, (x, _, _) in enumerate(chain) if any(b in gi.out[x] for b in turns)]
@@ -245,7 +251,7 @@ def _turn(step: Turn, gi: GraphIndex, node: str, back, start: str) -> list[Segme
                 pen += WHERE_OFF
             if step.immediate and any(e[1] == "cf" for e in edges):
                 pen += IMMEDIATE_OFF
-            segs.append(Segment(edges + ((x, b, gi.out[x][b]),), gi.out[x][b], IN_HALL if hall else None, pen))
+            segs.append(Segment(edges + ((x, b, gi.out[x][b]),), gi.out[x][b], b, pen))
     if step.side in ("left", "right") and step.at != "hall":
         line = gi.chain(node, 0)
         for i, b, t, n, total in _numbered(gi, line, step.side, back, start):
@@ -276,22 +282,23 @@ def _follow(step: Follow, gi: GraphIndex, node: str, back) -> list[Segment]:
         segs.append(Segment((), node, back, 30, "counting the doors from here"))
         return segs
     if step.through is not None:
-        if back == IN_HALL and step.through == "hall":
+        if back in HALL_TURNS and step.through == "hall":
             return [Segment((), node, back, 10, "already crossing")]
         want = ("chs", "ccc") if step.through == "hall" else ("ccc", "chs")
         chain = gi.chain(node, 3)
         for x, edges, passes in chain:
+            pen = PASS * passes
             for b in want:
                 if b in gi.out[x]:
-                    pen = PASS * passes + (0 if b == want[0] else WHERE_OFF)
-                    after = IN_HALL if b == "chs" else None
-                    segs.append(Segment(edges + ((x, b, gi.out[x][b]),), gi.out[x][b], after, pen))
-                    # "go through hall 0 and take a left": into it; the next phrase turns
-                    segs.append(Segment(edges, x, None if edges else back, pen + INTO_ONLY, "into it"))
+                    segs.append(Segment(edges + ((x, b, gi.out[x][b]),), gi.out[x][b], b,
+                                        pen + (0 if b == want[0] else WHERE_OFF)))
                     break
+            if any(b.startswith("ch" if step.through == "hall" else "cc") for b in gi.out[x]):
+                # "go through hall 0 and take a left": into it; the next phrase turns
+                segs.append(Segment(edges, x, None if edges else back, pen + INTO_ONLY, "into it"))
         return segs
     if step.until is not None:
-        if back == IN_HALL and step.until == "hall":
+        if back in HALL_TURNS and step.until == "hall":
             return [Segment((), node, back, 10, "already in the hall")]
         chain = gi.chain(node, 2 if step.until == "hall" else 0)
         for x, edges, passes in chain:
@@ -315,9 +322,10 @@ def _enter(step: Enter, gi: GraphIndex, node: str, back, start: str, named: bool
     match = places.matches(step.place) if step.place is not None else None
     segs: list[Segment] = []
     if gi.is_place(node):
-        bare = step.ordinal is None and (step.side is None or _SIDE_DOOR.get(step.side) == (back,))
-        if node != start and ((match is not None and node in match) or (match is None and bare)):
-            segs.append(Segment((), node, back, match[node] if match else 10, "already there"))
+        same_door = step.side is None or _SIDE_DOOR.get(step.side) == (back,)
+        if node != start and same_door and (match is None or node in match):
+            # "Room-1 will be on the right ... It's the last room on the right": the same door again
+            segs.append(Segment((), node, back, (match[node] if match else 0) + 10, "already there"))
         t = gi.out[node].get("oio")
         if t is not None and (match is None or t in match) and step.side in ("across", "straight", None):
             pen = (match[t] if match else 0) + (0 if step.side else 20)
@@ -370,10 +378,14 @@ def segments(step: Step, gi: GraphIndex, node: str, back, start: str, named: boo
     if isinstance(step, Turn):
         segs = _turn(step, gi, node, back, start)
     elif isinstance(step, Follow):
-        if gi.is_place(node):
+        if gi.is_place(node) and step.until == "hall" and step.hall is None and node == start:
+            segs = [Segment((), node, back, 10, "out into the hallway")]  # "walk into the hall and turn right"
+        elif gi.is_place(node):
             # "walk directly across the hall (into office 2)": the door facing this one
             t = gi.out[node].get("oio")
             segs = [Segment(((node, "oio", t),), t, None, 0, "across")] if t and step.through == "hall" else []
+            if node != start:  # already arrived: "you will see a vase in the far corner" describes the room
+                segs.append(Segment((), node, back, 20, "describes the room"))
         else:
             segs = _follow(step, gi, node, back)
     else:
@@ -441,7 +453,7 @@ def ground(route: Route, graph: Union[nx.DiGraph, GraphIndex], start: str) -> Gr
             push((node, k, STOP), END_IN_CORRIDOR, (), "stop here")
         for b, v in gi.out[node].items():
             if v != start:
-                nb = node if b in ("ool", "oor") else IN_HALL if b.startswith("ch") else None
+                nb = node if b in ("ool", "oor") else b if b in TURNS else None
                 push((v, k, nb), FREE, ((node, b, v),), "unasked")
     if not finals:
         return Grounding([], None, SKIP * max(n, 1), [(0, start)], [], False, [],

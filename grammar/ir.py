@@ -41,9 +41,10 @@ class Exit:
 
 @dataclass(frozen=True)
 class Turn:
-    """Turn at a decision point: ``at the end of the hall take a right``, ``take the second left``."""
+    """Turn at a decision point: ``at the end of the hall take a right``, ``take the second left``;
+    ``side=None``: whichever way the corridor goes (``go around the corner``)."""
 
-    side: Side
+    side: Optional[Side]
     at: Optional[Where] = None
     ordinal: Optional[int] = None
     immediate: bool = False

@@ -34,12 +34,12 @@ _NUMBER_WORDS = {"zero": 0, "one": 1, "two": 2, "three": 3, "four": 4, "five": 5
 _ORDINALS = {"fir": 1, "fis": 1, "1st": 1, "sec": 2, "2nd": 2, "thi": 3, "3rd": 3, "fou": 4, "4th": 4,
              "fif": 5, "5th": 5, "six": 6, "6th": 6, "sev": 7, "7th": 7, "eig": 8, "8th": 8,
              "nin": 9, "9th": 9, "ten": 10, "10t": 10}
-_VERBS = {"EXIT": "exit", "ENTER": "enter", "TURN": "turn", "GO": "go", "FOLLOW": "follow",
+_VERBS = {"EXIT": "exit", "ENTER": "enter", "TURN": "turn", "AROUND": "around", "GO": "go", "FOLLOW": "follow",
           "CROSS": "cross", "IS": "is", "REACH": "reach", "START": "start", "ASIDE": "aside"}
 _KINDS = {"OFFICE": "office", "ROOM": "room", "KITCHEN": "kitchen", "BATHROOM": "bathroom",
           "MEETING": "meeting room"}
 #: verbs that never start a new step on their own ("is", "reach" only bind what surrounds them)
-_BINDING_VERBS = {"is", "reach"}
+_BINDING_VERBS = {"is", "reach", "around"}
 
 
 class Part(NamedTuple):
@@ -124,11 +124,17 @@ class _ToParts(Transformer):
                     info["side"] = item.value
         if info["kind"] is None and info["side"] is not None and not any(
                 isinstance(i, Token) for i in items):
+            ordinal, side = items[0], items[-1]
+            if side.start - ordinal.end > 3:  # "another sofa on the left": the side of a landmark
+                return side
             return self._mk("nth_side", info, *items)  # "the second left": a door or a corridor
         return self._mk("door", info, *items)
 
     def count(self, num, what=None):
-        tag = what.tag if isinstance(what, Part) else "door" if what is not None else "number"
+        if isinstance(what, Part):
+            tag = what.tag
+        else:
+            tag = {None: "number", "JUNCTION": "junction"}.get(getattr(what, "type", None), "door")
         return self._mk("count", (_number(num.value), tag), num, what)
 
     def hall_ref(self, first, second=None):
@@ -208,19 +214,24 @@ def _sentence_steps(clauses: list[list[Part]], text: str) -> list[Step]:
     to the next one; a remark ("if you pass the shoes ...", "office 9 has a printer") ends the sentence."""
     steps: list[Step] = []
     carry: list[Part] = []
+    listing = False  # inside "walk past the window on the left and Office-7 on the right"
     for parts in clauses:
         aside = next((i for i, p in enumerate(parts) if p.tag == "verb" and p.value == "aside"), None)
         if aside is not None:
             parts = parts[:aside]
-        parts = carry + _drop_intensifiers(_drop_start(parts))
+        parts = carry + _drop_intensifiers(_drop_start(parts), text)
         carry = []
         if parts and not any(p.tag == "verb" for p in parts) and all(
                 p.tag in ("at", "after", "before", "past", "immediate", "hall", "corridor", "end", "junction")
                 or (p.tag == "side" and p.value not in ("left", "right")) for p in parts):
             carry = parts
             continue
+        if listing and parts and not any(p.tag == "verb" for p in parts):
+            continue  # more landmarks of the same list
+        listing = False
         for group in _split(parts):
-            steps.extend(_group_steps(group, text))
+            group_steps, listing = _group_steps(group, text)
+            steps.extend(group_steps)
         if aside is not None:
             break
     return steps
@@ -260,21 +271,34 @@ def _turn_only(cur: list[Part]) -> bool:
         for p in cur)
 
 
-def _drop_intensifiers(parts: list[Part]) -> list[Part]:
-    """'right past the clock', 'right before the vase': 'right' means 'just', not a side."""
+def _drop_intensifiers(parts: list[Part], text: str) -> list[Part]:
+    """'right past the clock', 'right before the vase': 'right' means 'just', not a side.
+
+    Only when 'right' directly precedes the next route word and follows no turn verb and no
+    'the'/'your' ("the door on the right just past the tv" keeps its side)."""
     out = []
     for i, part in enumerate(parts):
         nxt = parts[i + 1] if i + 1 < len(parts) else None
-        prev = parts[i - 1] if i else None
         if (part.tag == "side" and part.value == "right" and nxt is not None
                 and nxt.tag in ("past", "before", "after", "at", "away", "immediate", "until")
-                and not (prev is not None and prev.tag == "verb" and prev.value in ("turn", "go", "follow", "exit"))):
+                and not text[part.end:nxt.start].strip()
+                and not re.search(r"\b(the|your|to|on)\s*$", text[max(0, part.start - 6):part.start], re.I)
+                and not _after_turn_verb(parts, i)
+                and not (i == 0 and re.search(r"(\bthen|\band|,)\s*$", text[max(0, part.start - 8):part.start], re.I))):
             if nxt.tag == "away":
                 out.append(Part("immediate", None, part.start, nxt.end))
             continue
         if part.tag != "away":
             out.append(part)
     return out
+
+
+def _after_turn_verb(parts: list[Part], i: int) -> bool:
+    for prev in reversed(parts[:i]):
+        if prev.tag in ("immediate", "ord"):
+            continue
+        return prev.tag == "verb" and prev.value in ("turn", "go", "follow", "exit")
+    return False
 
 
 class _Features:
@@ -301,7 +325,9 @@ class _Features:
             if p.tag == "verb":
                 if p.value == "reach":
                     bound = side_landmark = True
-                elif p.value != "is":
+                elif p.value == "is":  # "just past the chair on the left is Office-1"
+                    landmark = False
+                else:
                     landmark = side_landmark = False
                 continue
             if p.tag in _LANDMARK_RELATIONS or (p.tag == "side" and p.value == "across_from"):
@@ -326,6 +352,8 @@ class _Features:
             if rel == "through" and obj.tag not in _LOCATIONS + ("door", "nth_side"):
                 continue  # "through the photo and bike", "through the large room": landmarks
             self._take(i, obj, rel, landmark, side_landmark, bound)
+        self.ends_in_landmark = landmark
+        self.junction_named = any(p.tag == "junction" for p in group) or self.at == "junction"
 
     def _take(self, i: int, obj: Part, rel: Optional[str], landmark: bool, side_landmark: bool,
               bound: bool) -> None:
@@ -366,10 +394,15 @@ class _Features:
         return out
 
 
-def _group_steps(group: list[Part], text: str) -> list[Step]:
-    """The meaning of one verb group.  The order of the tests below is which reading wins."""
-    words = text[group[0].start:group[-1].end]
+def _group_steps(group: list[Part], text: str) -> tuple[list[Step], bool]:
+    """The meaning of one verb group, and whether it ends listing landmarks."""
     f = _Features(group)
+    return _steps_of(group, f, text), f.ends_in_landmark
+
+
+def _steps_of(group: list[Part], f: "_Features", text: str) -> list[Step]:
+    """The order of the tests below is which reading wins."""
+    words = text[group[0].start:group[-1].end]
     verbs, lr = f.verbs, f.lr
     across = "across" in f.sides or ("straight" in f.sides and "exit" in verbs)
 
@@ -424,6 +457,8 @@ def _group_steps(group: list[Part], text: str) -> list[Step]:
         where = f.at or f.until
         return [Turn(lr[0], where, ordinal, f.immediate, f.hall, words)]
 
+    if ("turn" in verbs or "around" in verbs) and f.junction_named and not lr:
+        return [Turn(None, "junction", f.ordinal if isinstance(f.ordinal, int) else None, f.immediate, None, words)]
     if f.until is not None or f.doors_passed is not None:
         return [Follow(until=f.until, doors=f.doors_passed, hall=f.hall, text=words)]
     if not verbs:
@@ -473,6 +508,11 @@ def normalize(steps: list[Step]) -> list[Step]:
             if prev.place == step.place:
                 continue
         if isinstance(step, Goal) and isinstance(prev, Goal) and prev.place == step.place:
+            continue
+        if (isinstance(step, Enter) and step.place is None and (step.ordinal or step.side)
+                and isinstance(prev, Enter) and prev.place is not None and prev.ordinal is None
+                and prev.side in (None, step.side)):  # "turn into Office-5, the second door on the right"
+            out[-1] = Enter(step.side, step.ordinal, prev.place, f"{prev.text} {step.text}")
             continue
         if (isinstance(step, Enter) and step.place is None and step.ordinal is None and step.side
                 and isinstance(prev, (Enter, Goal)) and prev.place is not None

@@ -30,7 +30,7 @@ def _why(step, node: str, gi: GraphIndex) -> str:
     if isinstance(step, Exit):
         return f"{node} has no door that way" if gi.is_place(node) else "not in a room"
     if isinstance(step, Turn):
-        return f"no {step.side} turn ahead of {node}"
+        return f"no {step.side or 'corner to turn'} turn ahead of {node}" if step.side else f"no corner ahead of {node}"
     if isinstance(step, Enter):
         what = f"{step.place}" if step.place else "such a door"
         return f"no walk from {node} reaches {what}" + (f" on the {step.side}" if step.side else "")
