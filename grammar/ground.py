@@ -35,6 +35,7 @@ FREE = 100  # an edge that no phrase asked for
 LOOSE_EXIT = 50  # leaving a room though the words never said so (and which way)
 PASS = 40  # going straight through a junction/hall the words did not mention
 PASS_NAMED = 25  # ... when the destination is named, so passing is less of a guess
+BEND = 25  # following the corridor round a corner with only one way on, unmentioned
 ORDINAL_OFF = 50  # "the second door" that is really the first or third
 SIDE_OFF = 50  # a named place on the other side than said
 DOOR_AS_TURN = 30  # "take the next right" meaning a door, not a corridor
@@ -46,6 +47,7 @@ INTO_ONLY = 20  # "through the hall" read as "into the hall" (the next phrase sa
 END_IN_CORRIDOR = 40  # the words stop in a corridor: the walk may stop there too
 EXIT_ACROSS = 30  # "exit the room" with nothing else: the door across is the only place to be
 
+_BENDS = ("ccl", "ccr", "chl", "chr")
 _SIDE_DOOR = {"left": ("iol",), "right": ("ior",), None: ("iol", "ior")}
 _SIDE_TURN = {"left": ("ccl", "chl"), "right": ("ccr", "chr"), "straight": ("ccc", "chs"),
               None: ("ccl", "ccr", "chl", "chr")}
@@ -95,23 +97,31 @@ class GraphIndex:
     def is_place(self, node: str) -> bool:
         return self.places.is_place(node)
 
-    def chain(self, node: str, max_pass: int = 2) -> list[tuple[str, tuple[Edge, ...], int]]:
-        """Positions straight ahead of ``node``: (node, edges to get there, junctions passed).
+    def chain(self, node: str, max_pass: int = 2) -> list[tuple[str, tuple[Edge, ...], int, int]]:
+        """Positions straight ahead of ``node``: (node, edges to get there, legs, cost).
 
-        Follows ``cf``; at a junction or hall goes on straight (``ccc``/``chs``) at most ``max_pass``
-        times.  This is the line along which a person counts doors."""
+        Follows ``cf``; at a junction or hall goes on straight (``ccc``/``chs``), and round a bend
+        (a corner with one way on), at most ``max_pass`` times (``legs`` counts them).  ``cost`` is
+        the penalty for passing them unmentioned.  This is the line along which people count doors
+        and along which "go down the hall" goes."""
         key = (node, max_pass)
         if key not in self._chains:
-            out = [(node, (), 0)]
+            out = [(node, (), 0, 0)]
             seen = {node}
-            cur, edges, passes = node, (), 0
+            cur, edges, legs, cost = node, (), 0, 0
             while True:
                 o = self.out[cur]
                 if "cf" in o:
                     b = "cf"
-                elif passes < max_pass and ("ccc" in o or "chs" in o):
+                elif legs >= max_pass:
+                    break
+                elif "ccc" in o or "chs" in o:
                     b = "ccc" if "ccc" in o else "chs"
-                    passes += 1
+                    legs, cost = legs + 1, cost + PASS
+                elif len(o) >= 1 and len(bends := [x for x in o if x in _BENDS]) == 1 and not any(
+                        x in o for x in ("iol", "ior")):
+                    b = bends[0]
+                    legs, cost = legs + 1, cost + BEND
                 else:
                     break
                 nxt = o[b]
@@ -120,7 +130,7 @@ class GraphIndex:
                 edges = edges + ((cur, b, nxt),)
                 cur = nxt
                 seen.add(cur)
-                out.append((cur, edges, passes))
+                out.append((cur, edges, legs, cost))
             self._chains[key] = out
         return self._chains[key]
 
@@ -163,7 +173,7 @@ def _numbered(gi: GraphIndex, chain, side: Optional[str], back: Optional[str], s
     out = []
     seen_positions = 0
     seen_wanted = 0
-    for i, (x, _, passes) in enumerate(chain):
+    for i, (x, _, passes, _) in enumerate(chain):
         o = gi.out[x]
         if i == 0 and back is not None and back not in TURNS:
             continue
@@ -233,15 +243,15 @@ def _turn(step: Turn, gi: GraphIndex, node: str, back, start: str) -> list[Segme
         segs.append(Segment((), node, back, 10, "just did"))  # "cross the hall to the left. Take the left corridor"
     chain = gi.chain(node)
     turns = _SIDE_TURN.get(step.side, ())
-    offers = [i for i, (x, _, _) in enumerate(chain) if any(b in gi.out[x] for b in turns)]
+    offers = [i for i, (x, _, _, _) in enumerate(chain) if any(b in gi.out[x] for b in turns)]
     for n, i in enumerate(offers, 1):
-        x, edges, passes = chain[i]
+        x, edges, passes, cost = chain[i]
         for b in turns:
             if b not in gi.out[x]:
                 continue
             pen = _ordinal_penalty(step.ordinal, n, len(offers))
             if step.ordinal is None:
-                pen += PASS * passes
+                pen += cost
             hall = b.startswith("ch")
             if step.at == "end" and "cf" in gi.out[x]:
                 pen += WHERE_OFF
@@ -255,7 +265,7 @@ def _turn(step: Turn, gi: GraphIndex, node: str, back, start: str) -> list[Segme
     if step.side in ("left", "right") and step.at != "hall":
         line = gi.chain(node, 0)
         for i, b, t, n, total in _numbered(gi, line, step.side, back, start):
-            x, edges, passes = line[i]
+            x, edges, passes, _ = line[i]
             pen = DOOR_AS_TURN + _ordinal_penalty(step.ordinal, n, total)
             if step.ordinal is None:
                 pen += LATER_DOOR * (n - 1)
@@ -270,14 +280,14 @@ def _follow(step: Follow, gi: GraphIndex, node: str, back) -> list[Segment]:
     if step.doors is not None:
         line = gi.chain(node, 0)
         doors = []
-        for i, (x, _, _) in enumerate(line):
+        for i, (x, _, _, _) in enumerate(line):
             targets = [gi.out[x][b] for b in ("iol", "ior") if b in gi.out[x]]
             if i == 0:
                 targets = [t for t in targets if back != NO_BACK and t != back]
             if targets:
                 doors.append(i)
         if len(doors) >= step.doors > 0:
-            x, edges, _ = line[doors[step.doors - 1]]
+            x, edges, _, _ = line[doors[step.doors - 1]]
             segs.append(Segment(edges, x, NO_BACK, 0))
         segs.append(Segment((), node, back, 30, "counting the doors from here"))
         return segs
@@ -286,8 +296,7 @@ def _follow(step: Follow, gi: GraphIndex, node: str, back) -> list[Segment]:
             return [Segment((), node, back, 10, "already crossing")]
         want = ("chs", "ccc") if step.through == "hall" else ("ccc", "chs")
         chain = gi.chain(node, 3)
-        for x, edges, passes in chain:
-            pen = PASS * passes
+        for x, edges, passes, pen in chain:
             for b in want:
                 if b in gi.out[x]:
                     segs.append(Segment(edges + ((x, b, gi.out[x][b]),), gi.out[x][b], b,
@@ -301,11 +310,10 @@ def _follow(step: Follow, gi: GraphIndex, node: str, back) -> list[Segment]:
         if back in HALL_TURNS and step.until == "hall":
             return [Segment((), node, back, 10, "already in the hall")]
         chain = gi.chain(node, 2 if step.until == "hall" else 0)
-        for x, edges, passes in chain:
+        for x, edges, passes, pen in chain:
             o = gi.out[x]
             if "cf" in o and step.until != "hall":
                 continue
-            pen = PASS * passes
             if step.until == "junction" and not any(b.startswith("cc") for b in o):
                 pen += WHERE_OFF
             if step.until == "hall" and not any(b.startswith("ch") for b in o):
@@ -345,8 +353,8 @@ def _enter(step: Enter, gi: GraphIndex, node: str, back, start: str, named: bool
         for i, b, t, n, total in _numbered(gi, chain, want, back, start):
             if match is not None and t not in match:
                 continue
-            x, edges, passes = chain[i]
-            pen = off + pass_pen * passes + (match[t] if match else 0)
+            x, edges, passes, cost = chain[i]
+            pen = off + cost * pass_pen // PASS + (match[t] if match else 0)
             if step.ordinal is not None:
                 pen += _ordinal_penalty(step.ordinal, n, total)
             elif match is None:

@@ -70,7 +70,11 @@ def translate(text: str, graph: Union[nx.DiGraph, GraphIndex], start: str, *, ex
             result["ir"] = route_to_dict(route) if route else None
             result["trace"] = []
         return result
-    if found.skipped or found.unasked or found.goal is None:
+    # With a named destination the words fix where to go, so a turn they leave out ("go down the
+    # corridor past office 6 ... turn left into the kitchen" round an unmentioned corner) is filled
+    # in; without one, the words are all there is and a gap is an error.
+    filled = bool(found.unasked) and not found.skipped and route.destination() is not None
+    if found.skipped or (found.unasked and not filled) or found.goal is None:
         if found.skipped:
             k, node = found.skipped[0]
             step = route.steps[k]
@@ -90,6 +94,7 @@ def translate(text: str, graph: Union[nx.DiGraph, GraphIndex], start: str, *, ex
     if explain:
         result["ir"] = route_to_dict(route)
         result["trace"] = {"walk": found.trace, "penalty": found.penalty / 100,
+                           "filled_in": [list(e) for e in found.unasked] if filled else [],
                            "best_goal": found.goal, "alternatives": found.alternatives,
                            "best_plan": [list(e) for e in found.edges]}
     return result
