@@ -2,8 +2,9 @@
 
 The expert, its tests and the dataset generator need collisions that are exact and cheap, and the
 same rule everywhere: a wall ``(x0, y0)-(x1, y1)`` is the axis-aligned box centred on its segment,
-``WALL_THICKNESS`` across and exactly the segment's length along it (no end caps, like a PyBullet box
-of those half-extents); the robot is a disc of ``ROBOT_RADIUS``.  The PyBullet world can reuse
+``WALL_THICKNESS`` across, lengthened by half of that at an end where no collinear wall continues (so
+corners and T-joints are closed and a 1 m door opening leaves 0.9 m, as the renderer draws it); the
+robot is a disc of ``ROBOT_RADIUS``.  The PyBullet world can reuse
 :func:`integrate` for its kinematic collision so that rendered and planned motion agree.
 
 Poses are ``(x, y, yaw)``; commands ``(vx, vy, omega)`` are in the robot frame (x forward, y left).
@@ -39,14 +40,21 @@ class _WallIndex:
 
     def __init__(self, plan: FloorPlan) -> None:
         h = WALL_THICKNESS / 2
+        ends: dict[tuple[bool, float, float], int] = {}
+        for w in plan.walls:
+            for pt in ((w.x0, w.y0), (w.x1, w.y1)):
+                ends[(w.y0 == w.y1, *pt)] = ends.get((w.y0 == w.y1, *pt), 0) + 1
         rows = []
         for w in plan.walls:
-            xa, xb = sorted((w.x0, w.x1))
-            ya, yb = sorted((w.y0, w.y1))
-            if xa == xb:
-                rows.append((xa - h, ya, xa + h, yb))
+            horizontal = w.y0 == w.y1
+            if horizontal:
+                a, b = sorted((w.x0, w.x1))
+                ea, eb = (h if ends[(True, t, w.y0)] == 1 else 0.0 for t in (a, b))
+                rows.append((a - ea, w.y0 - h, b + eb, w.y0 + h))
             else:
-                rows.append((xa, ya - h, xb, ya + h))
+                a, b = sorted((w.y0, w.y1))
+                ea, eb = (h if ends[(False, w.x0, t)] == 1 else 0.0 for t in (a, b))
+                rows.append((w.x0 - h, a - ea, w.x0 + h, b + eb))
         self.boxes = np.array(rows, dtype=float).reshape(-1, 4)
         self.buckets: dict[tuple[int, int], np.ndarray] = {}
         lists: dict[tuple[int, int], list[int]] = {}

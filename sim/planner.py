@@ -43,7 +43,7 @@ class ClearanceMap:
     values: np.ndarray   # (nx, ny)
 
     def cell(self, x: float, y: float) -> tuple[int, int] | None:
-        i, j = int((x - self.x0) / self.res), int((y - self.y0) / self.res)
+        i, j = math.floor((x - self.x0) / self.res), math.floor((y - self.y0) / self.res)
         if 0 <= i < self.values.shape[0] and 0 <= j < self.values.shape[1]:
             return i, j
         return None
@@ -108,7 +108,8 @@ def plan_route(plan: FloorPlan, start: Point, goal: Point, *, seed: int = 0, mar
 
     vals = cmap.values
     soft = ROBOT_RADIUS + margin
-    cost_grid = (1.0 + weight * (np.clip(soft - vals, 0.0, None) / max(margin, 1e-6)) ** 2).tolist()
+    cost = 1.0 + weight * (np.clip(soft - vals, 0.0, None) / max(margin, 1e-6)) ** 2
+    cost_grid = cost.tolist()          # nested lists: the fastest per-state lookup from Python
     valid_grid = free.tolist()
     x0, y0, nx, ny = cmap.x0, cmap.y0, vals.shape[0], vals.shape[1]
 
@@ -178,7 +179,6 @@ def plan_route(plan: FloorPlan, start: Point, goal: Point, *, seed: int = 0, mar
     finally:
         ou.setLogLevel(level)
     route[0], route[-1] = (sx, sy), (gx, gy)
-    cost = np.asarray(cost_grid)
     return _shortcut(np.array(route), cmap, free, cost, np.random.default_rng(seed), shortcuts)
 
 
