@@ -239,7 +239,8 @@ def _turn(step: Turn, gi: GraphIndex, node: str, back, start: str) -> list[Segme
             pen = WHERE_OFF if step.at or step.ordinal else 0
             segs.append(Segment(((node, b, o[b]),), o[b], node, pen, "out of the room"))
         return segs
-    if back in TURNS and step.side is not None and back[2] == step.side[0] and not step.ordinal:
+    if back in TURNS and not step.ordinal and (
+            back[2] == step.side[0] if step.side is not None else back[2] in "lr"):
         segs.append(Segment((), node, back, 10, "just did"))  # "cross the hall to the left. Take the left corridor"
     chain = gi.chain(node)
     turns = _SIDE_TURN.get(step.side, ())

@@ -121,7 +121,7 @@ class _ToParts(Transformer):
                 elif item.tag == "kind":
                     info["kind"] = item.value
                 elif item.tag == "side":
-                    info["side"] = item.value
+                    info["side"] = "across" if item.value == "across_from" else item.value
         if info["kind"] is None and info["side"] is not None and not any(
                 isinstance(i, Token) for i in items):
             ordinal, side = items[0], items[-1]
@@ -318,6 +318,7 @@ class _Features:
         self.ordinal: object = None  # of a junction ("the second corner")
         self.doors_passed: Optional[int] = None
         self.immediate = any(p.tag == "immediate" for p in group)
+        self.after_where: Optional[str] = None
         landmark = False  # after "past the sofa", "on your left" and "the door" describe the sofa
         side_landmark = False  # after "until you see the clock", "on your left" is the clock's
         bound = False  # after "until"/"reach", a location is where the walk stops
@@ -330,6 +331,8 @@ class _Features:
                 else:
                     landmark = side_landmark = False
                 continue
+            if p.tag in ("after", "past") and isinstance(p.value, Part) and p.value.tag in ("junction", "hall"):
+                self.after_where = p.value.tag  # "the first door after the corner": turn it first
             if p.tag in _LANDMARK_RELATIONS or (p.tag == "side" and p.value == "across_from"):
                 if p.tag == "side" and not side_landmark:
                     self.sides.append("across")
@@ -397,7 +400,13 @@ class _Features:
 def _group_steps(group: list[Part], text: str) -> tuple[list[Step], bool]:
     """The meaning of one verb group, and whether it ends listing landmarks."""
     f = _Features(group)
-    return _steps_of(group, f, text), f.ends_in_landmark
+    steps = _steps_of(group, f, text)
+    if f.after_where and steps and isinstance(steps[0], (Enter, Turn)):
+        words = text[group[0].start:group[-1].end]
+        first: Step = Turn(None, "junction", text=words) if f.after_where == "junction" \
+            else Follow(through="hall", text=words)
+        steps = [first] + steps
+    return steps, f.ends_in_landmark
 
 
 def _steps_of(group: list[Part], f: "_Features", text: str) -> list[Step]:

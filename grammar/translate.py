@@ -53,12 +53,18 @@ def _impossible(found: Grounding, route: Route) -> Optional[str]:
 
 
 def translate(text: str, graph: Union[nx.DiGraph, GraphIndex], start: str, *, explain: bool = False) -> dict:
-    """English -> ``{"instruction", "plan", "goal", "error", "ambiguous"}`` (+ ``ir``, ``trace``).
+    """English -> ``{"instruction", "plan", "goal", "error", "ambiguous", "notes"}`` (+ ``ir``, ``trace``).
 
-    A plan is given only when every phrase could be followed (perhaps loosely); otherwise ``error``
-    names the first phrase that could not be followed and where, and the plan is empty."""
+    The policy, in short: every phrase must be followed (loosely is fine: a miscounted door, a
+    corridor followed round a bend).  When the words *name* the destination and the walk gets
+    there, the name decides: a turn the words leave out is filled in, and a single phrase the map
+    cannot match (often a landmark remark read as a turn) is reported in ``notes`` rather than
+    failing the whole direction.  Without a named destination the words are all there is, so a
+    phrase that cannot be followed, a gap in the route, or an impossible exit is an ``error`` with
+    an empty plan: nothing to execute."""
     gi = index(graph)
-    result: dict = {"instruction": text, "plan": [], "goal": None, "error": None, "ambiguous": False}
+    result: dict = {"instruction": text, "plan": [], "goal": None, "error": None, "ambiguous": False,
+                    "notes": []}
     route: Optional[Route] = None
     try:
         route = parse(text)
@@ -68,33 +74,37 @@ def translate(text: str, graph: Union[nx.DiGraph, GraphIndex], start: str, *, ex
         result["error"] = str(exc)
         if explain:
             result["ir"] = route_to_dict(route) if route else None
-            result["trace"] = []
+            result["trace"] = {}
         return result
-    # With a named destination the words fix where to go, so a turn they leave out ("go down the
-    # corridor past office 6 ... turn left into the kitchen" round an unmentioned corner) is filled
-    # in; without one, the words are all there is and a gap is an error.
-    filled = bool(found.unasked) and not found.skipped and route.destination() is not None
-    if found.skipped or (found.unasked and not filled) or found.goal is None:
-        if found.skipped:
-            k, node = found.skipped[0]
-            step = route.steps[k]
-            result["error"] = f"could not follow {step.text!r} from {node}: {_why(step, node, gi)}"
-        elif found.unasked:
-            u, b, v = found.unasked[0]
-            result["error"] = (f"the directions leave out a step: the nearest walk that fits needs "
-                               f"'{b}' from {u} to {v}, which no phrase asks for")
-        else:
-            result["error"] = f"no walk from {start} reaches a place"
-    elif route.destination() is None and (bad := _impossible(found, route)):
+    dest = route.destination()
+    named = dest is not None and found.goal is not None and found.goal in gi.places.matches(dest)
+    notes = result["notes"]
+    not_followed = [f"could not follow {route.steps[k].text!r} from {node}: {_why(route.steps[k], node, gi)}"
+                    for k, node in found.skipped]
+    if found.goal is None:
+        result["error"] = f"no walk from {start} reaches a place"
+    elif found.skipped and not (named and len(found.skipped) == 1):
+        result["error"] = not_followed[0]
+    elif found.unasked and not named:
+        u, b, v = found.unasked[0]
+        result["error"] = (f"the directions leave out a step: the nearest walk that fits needs "
+                           f"'{b}' from {u} to {v}, which no phrase asks for")
+    elif dest is None and (bad := _impossible(found, route)):
         result["error"] = bad
     else:
         result["plan"] = [list(e) for e in found.edges]
         result["goal"] = found.goal
         result["ambiguous"] = found.ambiguous
+        notes.extend(not_followed)
+        if found.unasked:
+            notes.append("filled in what the words leave out: "
+                         + ", ".join(f"{u} {b} {v}" for u, b, v in found.unasked))
+        if found.ambiguous:
+            notes.append(f"ambiguous: the words fit walks to {', '.join(found.alternatives[:5])} "
+                         f"as well; took the shortest, to {found.goal}")
     if explain:
         result["ir"] = route_to_dict(route)
         result["trace"] = {"walk": found.trace, "penalty": found.penalty / 100,
-                           "filled_in": [list(e) for e in found.unasked] if filled else [],
                            "best_goal": found.goal, "alternatives": found.alternatives,
                            "best_plan": [list(e) for e in found.edges]}
     return result
