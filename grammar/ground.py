@@ -254,8 +254,8 @@ def _turn(step: Turn, gi: GraphIndex, node: str, back, start: str) -> list[Segme
             if step.ordinal is None:
                 pen += cost
             hall = b.startswith("ch")
-            if step.at == "end" and "cf" in gi.out[x]:
-                pen += WHERE_OFF
+            if step.at == "end" and ("cf" in gi.out[x] or hall):
+                pen += WHERE_OFF if "cf" in gi.out[x] else WHERE_OFF // 2
             elif step.at == "junction" and hall:
                 pen += WHERE_OFF // 3
             elif step.at == "hall" and not hall:
@@ -264,10 +264,10 @@ def _turn(step: Turn, gi: GraphIndex, node: str, back, start: str) -> list[Segme
                 pen += IMMEDIATE_OFF
             segs.append(Segment(edges + ((x, b, gi.out[x][b]),), gi.out[x][b], b, pen))
     if step.side in ("left", "right") and step.at != "hall":
-        line = gi.chain(node, 0)
+        line = gi.chain(node)
         for i, b, t, n, total in _numbered(gi, line, step.side, back, start):
-            x, edges, passes, _ = line[i]
-            pen = DOOR_AS_TURN + _ordinal_penalty(step.ordinal, n, total)
+            x, edges, passes, cost = line[i]
+            pen = DOOR_AS_TURN + _ordinal_penalty(step.ordinal, n, total) + cost
             if step.ordinal is None:
                 pen += LATER_DOOR * (n - 1)
             if step.immediate and i > 0:

@@ -138,6 +138,8 @@ class _ToParts(Transformer):
         return self._mk("count", (_number(num.value), tag), num, what)
 
     def hall_ref(self, first, second=None):
+        if isinstance(first, Token) and first.type == "BIG_ROOM":
+            return self._mk("hall", {"ref": None, "ordinal": None}, first)
         if isinstance(first, Part):  # ordinal HALL
             return self._mk("hall", {"ref": None, "ordinal": first.value}, first, second)
         num = str(_number(second.value)) if second is not None else None
@@ -219,7 +221,9 @@ def _sentence_steps(clauses: list[list[Part]], text: str) -> list[Step]:
         aside = next((i for i, p in enumerate(parts) if p.tag == "verb" and p.value == "aside"), None)
         if aside is not None:
             parts = parts[:aside]
-        parts = carry + _drop_intensifiers(_drop_start(parts), text)
+        parts = [p for p in carry if p.tag not in _LANDMARK_RELATIONS or (
+            isinstance(p.value, Part) and p.value.tag in ("junction", "hall"))] \
+            + _drop_intensifiers(_drop_start(parts), text)
         carry = []
         if parts and not any(p.tag == "verb" for p in parts) and all(
                 p.tag in ("at", "after", "before", "past", "immediate", "hall", "corridor", "end", "junction")
@@ -333,6 +337,7 @@ class _Features:
                 continue
             if p.tag in ("after", "past") and isinstance(p.value, Part) and p.value.tag in ("junction", "hall"):
                 self.after_where = p.value.tag  # "the first door after the corner": turn it first
+                continue
             if p.tag in _LANDMARK_RELATIONS or (p.tag == "side" and p.value == "across_from"):
                 if p.tag == "side" and not side_landmark:
                     self.sides.append("across")
@@ -429,6 +434,11 @@ def _steps_of(group: list[Part], f: "_Features", text: str) -> list[Step]:
 
     door = f.door
     dest = f.places[-1][1] if f.places else None
+    if "cross" in verbs and dest is not None and dest.kind == "room" and dest.number is None and door is None:
+        dest = None  # "cross the room to the next corridor": the hall
+        f.has_hall = True
+    if "across" in f.sides and f.corridor and door is None and dest is None and not lr:
+        return [Enter("across", None, None, words)]  # "go straight across the hallway"
     if door and door["nth_side"] and dest is None and "enter" not in verbs:
         ordinal = None if door["ordinal"] == "another" else door["ordinal"]
         return [Turn(door["side"], f.at, ordinal, f.immediate, f.hall, words)]
@@ -518,6 +528,9 @@ def normalize(steps: list[Step]) -> list[Step]:
                 continue
         if isinstance(step, Goal) and isinstance(prev, Goal) and prev.place == step.place:
             continue
+        if isinstance(step, Turn) and isinstance(prev, Turn) and step.ordinal not in (None, LAST, 1):
+            # "around the first corner to the left, then around the second corner": the next one
+            step = Turn(step.side, step.at, None, step.immediate, step.hall, step.text)
         if (isinstance(step, Enter) and step.place is None and (step.ordinal or step.side)
                 and isinstance(prev, Enter) and prev.place is not None and prev.ordinal is None
                 and prev.side in (None, step.side)):  # "turn into Office-5, the second door on the right"
