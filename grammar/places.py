@@ -37,6 +37,7 @@ class PlaceIndex:
         self.halls: list[str] = []
         self._names: dict[str, tuple[str, ...]] = {}
         self._numbers: dict[str, Optional[str]] = {}
+        self._cache: dict[PlaceRef, dict[str, float]] = {}
         for node, attrs in graph.nodes(data=True):
             kind = str(attrs.get("kind", "point"))
             names = [str(attrs[k]) for k in ("name", "label") if attrs.get(k)]
@@ -56,7 +57,14 @@ class PlaceIndex:
         return str(self.graph.nodes[node].get("name") or node)
 
     def matches(self, ref: PlaceRef) -> dict[str, float]:
-        """Nodes that ``ref`` may mean, with a penalty each (empty: nothing on this map fits)."""
+        """Nodes that ``ref`` may mean, with a penalty each (empty: nothing on this map fits).
+
+        Cached per reference: the same few names come up again and again.  Do not mutate."""
+        if ref not in self._cache:
+            self._cache[ref] = self._matches(ref)
+        return self._cache[ref]
+
+    def _matches(self, ref: PlaceRef) -> dict[str, float]:
         if ref.kind == "hall":
             return self._hall_matches(ref)
         out: dict[str, float] = {}
