@@ -10,7 +10,8 @@ their middle.
 Clearance comes from an exact distance raster (:func:`sim.kinematics.clearance` at cell centres) of a
 window around start and goal only, so planning cost does not grow with the building.  Heading is not
 planned: it follows the spline tangent (sim/spline.py).  RRT* stops after a fixed number of
-iterations, which makes routes a function of the seed; the time limit is only a safety net.
+iterations, which makes routes a function of the seed; the time limit is only a safety net.  RRT* is
+followed by cost-aware shortcutting, which removes the zig-zags an early-stopped RRT* leaves.
 """
 from __future__ import annotations
 
@@ -89,8 +90,9 @@ def plan_route(plan: FloorPlan, start: Point, goal: Point, *, seed: int = 0, mar
 
     ``margin``/``min_margin``: soft/hard clearance beyond ROBOT_RADIUS (see module docstring);
     ``weight``: how much a metre at zero soft clearance costs beyond its length; ``iterations``: RRT*
-    iterations after which it stops (deterministic given ``seed``); ``time_limit``: seconds after which
-    it gives up (a route found only then is returned with a warning, as it is not reproducible);
+    iterations after which it stops once it has a route (with none after four times as many,
+    RRT-Connect takes over; both deterministic given ``seed``); ``time_limit``: seconds after which it
+    gives up (a route found only then is returned with a warning, as it is not reproducible);
     ``pad``: metres of plan around the start-goal box that the planner may use (widened automatically
     when that box does not connect them); ``step``: RRT* range (longest edge, m); ``shortcuts``:
     attempts at straightening the RRT* route where that lowers its cost (see :func:`_shortcut`).
@@ -160,20 +162,31 @@ def plan_route(plan: FloorPlan, start: Point, goal: Point, *, seed: int = 0, mar
         deadline = time.monotonic() + time_limit
         timed_out = [False]
 
+        def out_of_time() -> bool:
+            timed_out[0] = timed_out[0] or time.monotonic() > deadline
+            return timed_out[0]
+
         def done() -> bool:
-            if time.monotonic() > deadline:
-                timed_out[0] = True
-                return True
             n = planner.numIterations()
-            return n >= 20 * iterations or (n >= iterations and math.isfinite(planner.bestCost().value()))
+            return out_of_time() or n >= 4 * iterations or (
+                n >= iterations and math.isfinite(planner.bestCost().value()))
 
         planner.solve(ob.PlannerTerminationCondition(done))
+        if not pdef.hasExactSolution() and not timed_out[0]:
+            # RRT* samples a whole window uniformly and is slow to thread a 0.9 m door (twice, for
+            # oio); bidirectional RRT-Connect finds one quickly, and the shortcuts below improve it
+            pdef.clearSolutionPaths()
+            planner = og.RRTConnect(si)
+            planner.setRange(step)
+            planner.setProblemDefinition(pdef)
+            planner.setup()
+            planner.solve(ob.PlannerTerminationCondition(out_of_time))
         if not pdef.hasExactSolution():
-            why = f"within {time_limit:.1f} s" if timed_out[0] else f"in {20 * iterations} iterations"
-            raise PlanningError(f"RRT* found no route from ({sx:.2f}, {sy:.2f}) to ({gx:.2f}, {gy:.2f}) {why}")
+            raise PlanningError(f"no route from ({sx:.2f}, {sy:.2f}) to ({gx:.2f}, {gy:.2f}) "
+                                f"within {time_limit:.1f} s (RRT*, then RRT-Connect)")
         if timed_out[0]:
-            warnings.warn(f"RRT* hit its {time_limit:.1f} s limit before {iterations} iterations; "
-                          "this route is not reproducible from the seed", RuntimeWarning, stacklevel=2)
+            warnings.warn(f"the planner hit its {time_limit:.1f} s limit; this route is not reproducible "
+                          "from the seed", RuntimeWarning, stacklevel=2)
         path = pdef.getSolutionPath()
         route = [(path.getState(k)[0], path.getState(k)[1]) for k in range(path.getStateCount())]
     finally:

@@ -93,3 +93,15 @@ def test_start_equals_goal_is_a_trivial_route(plan):
     a, _ = _office_to_corridor(plan)
     route = plan_route(plan, a, a)
     assert math.dist(route[0], a) < 1e-9 and math.dist(route[-1], a) < 1e-9
+
+
+def test_rrt_connect_takes_over_when_rrt_star_is_starved(plan):
+    # office to the office across: two 0.9 m doors; 4 RRT* iterations cannot get through them
+    g = behavioral_graph(plan)
+    a, b = next((u, v) for u, v, beh in g.edges(data="behavior") if beh == "oio")
+    start, goal = plan.office(a).rect.center, plan.office(b).rect.center
+    route = plan_route(plan, start, goal, seed=1, iterations=1)
+    assert route[0] == pytest.approx(start) and route[-1] == pytest.approx(goal)
+    pts = np.concatenate([np.linspace(p, q, 50) for p, q in zip(route[:-1], route[1:])])
+    assert clearance(plan, pts).min() > ROBOT_RADIUS
+    assert route == plan_route(plan, start, goal, seed=1, iterations=1)
