@@ -230,7 +230,7 @@ def _turn(step: Turn, gi: GraphIndex, node: str, back, start: str) -> list[Segme
     o = gi.out[node]
     segs: list[Segment] = []
     if gi.is_place(node):
-        if node != start and _SIDE_DOOR.get(step.side) == (back,):
+        if node != start and _SIDE_DOOR.get(step.side) == (back,) and not step.again:
             # "go to the first door on your left. Turn left into it": already did
             segs.append(Segment((), node, back, 10, "already turned in"))
             return segs
@@ -239,7 +239,7 @@ def _turn(step: Turn, gi: GraphIndex, node: str, back, start: str) -> list[Segme
             pen = WHERE_OFF if step.at or step.ordinal else 0
             segs.append(Segment(((node, b, o[b]),), o[b], node, pen, "out of the room"))
         return segs
-    if back in TURNS and not step.ordinal and (
+    if back in TURNS and not step.ordinal and not step.again and (
             back[2] == step.side[0] if step.side is not None else back[2] in "lr"):
         segs.append(Segment((), node, back, 10, "just did"))  # "cross the hall to the left. Take the left corridor"
     chain = gi.chain(node)
@@ -268,6 +268,8 @@ def _turn(step: Turn, gi: GraphIndex, node: str, back, start: str) -> list[Segme
         for i, b, t, n, total in _numbered(gi, line, step.side, back, start):
             x, edges, passes, cost = line[i]
             pen = DOOR_AS_TURN + _ordinal_penalty(step.ordinal, n, total) + cost
+            if step.at in ("junction", "end"):  # "turn right at the intersection" is not a door
+                pen += WHERE_OFF
             if step.ordinal is None:
                 pen += LATER_DOOR * (n - 1)
             if step.immediate and i > 0:

@@ -50,6 +50,7 @@ class Turn:
     immediate: bool = False
     hall: Optional[PlaceRef] = None
     text: str = ""
+    again: bool = False  # "turn right again", "another right": a new turn, not the last one restated
 
 
 @dataclass(frozen=True)

@@ -37,7 +37,7 @@ _ORDINALS = {"fir": 1, "fis": 1, "1st": 1, "sec": 2, "2nd": 2, "thi": 3, "3rd": 
 _VERBS = {"EXIT": "exit", "ENTER": "enter", "TURN": "turn", "AROUND": "around", "GO": "go", "FOLLOW": "follow",
           "CROSS": "cross", "IS": "is", "REACH": "reach", "START": "start", "ASIDE": "aside"}
 _KINDS = {"OFFICE": "office", "ROOM": "room", "KITCHEN": "kitchen", "BATHROOM": "bathroom",
-          "MEETING": "meeting room"}
+          "MEETING": "meeting room", "PRINTER_ROOM": "printer room", "LIBRARY": "library", "LAB": "lab"}
 #: verbs that never start a new step on their own ("is", "reach" only bind what surrounds them)
 _BINDING_VERBS = {"is", "reach", "around"}
 
@@ -192,6 +192,9 @@ class _ToParts(Transformer):
     def all_the_way(self, tok):
         return self._mk("until", Part("end", None, tok.start_pos, tok.end_pos), tok)
 
+    def again(self, tok):
+        return self._mk("again", None, tok)
+
     def away(self, tok):
         return self._mk("away", None, tok)
 
@@ -258,6 +261,7 @@ def _split(parts: list[Part]) -> list[list[Part]]:
         cur = groups[-1]
         if (part.tag == "verb" and part.value not in _BINDING_VERBS
                 and any(p.tag != "verb" for p in cur)
+                and any(p.tag == "verb" for p in cur)  # "at the end of the hall take a right": one step
                 and not (part.value == "enter" and _turn_only(cur))
                 and not (part.value == "cross" and _turn_only(cur))):  # "turn right as you cross the hall"
             groups.append([part])
@@ -323,6 +327,8 @@ class _Features:
         self.doors_passed: Optional[int] = None
         self.immediate = any(p.tag == "immediate" for p in group)
         self.after_where: Optional[str] = None
+        self.again = any(p.tag == "again" or (p.tag in ("ord", "nth_side", "door", "corridor")
+                                              and _ordinal_of(p) == "another") for p in group)
         landmark = False  # after "past the sofa", "on your left" and "the door" describe the sofa
         side_landmark = False  # after "until you see the clock", "on your left" is the clock's
         bound = False  # after "until"/"reach", a location is where the walk stops
@@ -402,6 +408,10 @@ class _Features:
         return out
 
 
+def _ordinal_of(p: Part) -> object:
+    return p.value if p.tag == "ord" else p.value.get("ordinal") if isinstance(p.value, dict) else None
+
+
 def _group_steps(group: list[Part], text: str) -> tuple[list[Step], bool]:
     """The meaning of one verb group, and whether it ends listing landmarks."""
     f = _Features(group)
@@ -441,7 +451,7 @@ def _steps_of(group: list[Part], f: "_Features", text: str) -> list[Step]:
         return [Enter("across", None, None, words)]  # "go straight across the hallway"
     if door and door["nth_side"] and dest is None and "enter" not in verbs:
         ordinal = None if door["ordinal"] == "another" else door["ordinal"]
-        return [Turn(door["side"], f.at, ordinal, f.immediate, f.hall, words)]
+        return [Turn(door["side"], f.at, ordinal, f.immediate, f.hall, words, f.again)]
     wants_in = "enter" in verbs or door is not None or dest is not None
     if wants_in and (door is not None or dest is not None or not (f.corridor or f.has_hall)):
         side = (door["side"] if door and door["side"] else None) or (lr[0] if lr else None)
@@ -474,7 +484,7 @@ def _steps_of(group: list[Part], f: "_Features", text: str) -> list[Step]:
         if ordinal == "another":
             ordinal = None
         where = f.at or f.until
-        return [Turn(lr[0], where, ordinal, f.immediate, f.hall, words)]
+        return [Turn(lr[0], where, ordinal, f.immediate, f.hall, words, f.again)]
 
     if ("turn" in verbs or "around" in verbs) and f.junction_named and not lr:
         return [Turn(None, "junction", f.ordinal if isinstance(f.ordinal, int) else None, f.immediate, None, words)]
@@ -530,7 +540,7 @@ def normalize(steps: list[Step]) -> list[Step]:
             continue
         if isinstance(step, Turn) and isinstance(prev, Turn) and step.ordinal not in (None, LAST, 1):
             # "around the first corner to the left, then around the second corner": the next one
-            step = Turn(step.side, step.at, None, step.immediate, step.hall, step.text)
+            step = Turn(step.side, step.at, None, step.immediate, step.hall, step.text, step.again)
         if (isinstance(step, Enter) and step.place is None and (step.ordinal or step.side)
                 and isinstance(prev, Enter) and prev.place is not None and prev.ordinal is None
                 and prev.side in (None, step.side)):  # "turn into Office-5, the second door on the right"

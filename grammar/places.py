@@ -17,7 +17,8 @@ from grammar.ir import PlaceRef
 #: kinds that are places one can enter (not corridor points, junction arrivals or hall mouths)
 _NOT_PLACES = ("point", "junction", "hall", "corridor")
 _ALIASES = {"bathroom": ("bathroom", "restroom", "toilet", "washroom"),
-            "meeting room": ("meeting room", "conference room", "meeting")}
+            "meeting room": ("meeting room", "conference room", "meeting"),
+            "printer room": ("printer room", "copy room", "print room")}
 #: kind-only words that mean "any place" ("enter the room on the left")
 _GENERIC = ("room",)
 KIND_MISMATCH = 0.3  # "the office" when the place is a room

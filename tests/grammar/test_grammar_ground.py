@@ -1,0 +1,139 @@
+"""Grounding on the graph: ordinals counted on the positional graph, ends and junctions, names,
+ambiguity, and specific errors (see conftest.py for the building)."""
+from __future__ import annotations
+
+import networkx as nx
+import pytest
+from conftest import is_walk
+
+from agent.graph import from_node_link, to_node_link
+from grammar.ground import GraphIndex, ground
+from grammar.parse import parse
+from grammar.translate import translate
+
+
+def plan_of(graph, start, text):
+    out = translate(text, graph, start)
+    assert out["error"] is None, out["error"]
+    assert is_walk(graph, start, out["plan"])
+    return [b for _, b, _ in out["plan"]], out["goal"]
+
+
+def test_ordinals_count_doors_on_that_side(building):
+    assert plan_of(building, "O1", "exit the office, turn right and enter the second door on the left") == \
+        (["oor", "cf", "cf", "iol"], "O3")
+    assert plan_of(building, "O1", "exit right and enter the first door on the left")[1] == "O2"
+    # the door just left does not count: O1's own door is at EO1r
+    assert plan_of(building, "O1", "exit right and enter the first door on the right")[1] == "O4"
+
+
+def test_doors_passed_shift_the_count(building):
+    assert plan_of(building, "O1", "exit right, walk down the corridor past one door and enter the "
+                                   "next door on the left")[1] == "O3"
+
+
+def test_until_the_end_and_at_the_intersection_use_junctions(building):
+    behaviors, goal = plan_of(building, "O1", "go out, turn right, follow the corridor until the end "
+                                              "and turn left, then take the first door on the right")
+    assert behaviors == ["oor", "cf", "cf", "cf", "ccl", "cf", "ior"] and goal == "O6"
+    assert plan_of(building, "O1", "exit right, at the intersection turn right and enter the second "
+                                   "door on the left")[1] == "O12"
+
+
+def test_halls_crossed_straight_or_turning(building):
+    assert plan_of(building, "O1", "exit right, turn left at the junction and go through hall 1, "
+                                   "enter the first door on the right")[1] == "O7"
+    behaviors, goal = plan_of(building, "O1", "exit right, turn left at the end of the hall, cross the hall "
+                                              "and take the corridor on the left, enter the first door on the left")
+    assert "chl" in behaviors and goal == "O8"
+
+
+def test_names_labels_and_kinds(building):
+    assert plan_of(building, "O1", "exit right, turn left at the intersection, the kitchen is the first "
+                                   "door on the left")[1] == "O5"
+    assert plan_of(building, "O1", "go to the bathroom")[1] == "O10"
+    for text in ("go to office 9", "Office-9", "to O9"):
+        behaviors, goal = plan_of(building, "O1", text)
+        assert goal == "O9"
+        assert len(behaviors) == nx.shortest_path_length(building, "O1", "O9")
+
+
+def test_the_room_directly_across(building):
+    assert plan_of(building, "O3", "go into the room directly across") == (["oio"], "O4")
+    assert plan_of(building, "O3", "exit the office and enter the door across the corridor") == (["oio"], "O4")
+
+
+def test_ambiguous_directions_take_the_shortest_and_say_so(building):
+    out = translate("exit right and enter the office on the left", building, "O1")
+    assert out["goal"] == "O2" and out["ambiguous"] is True
+    assert any("O3" in note for note in out["notes"])
+    assert translate("exit right and enter the second door on the left", building, "O1")["ambiguous"] is False
+
+
+def test_unknown_place_is_a_specific_error(building):
+    out = translate("exit left and go to office 99", building, "O1")
+    assert out["plan"] == [] and out["goal"] is None
+    assert "unknown place 'office 99'" in out["error"] and "Office-1" in out["error"]
+
+
+def test_impossible_exit_is_an_error_not_a_plan(building):
+    out = translate("exit to the right", building, "O2")
+    assert out["plan"] == [] and "O2 has no door to the right" in out["error"]
+
+
+def test_impossible_turn_names_the_phrase_and_the_node(building):
+    out = translate("exit right, turn right at the intersection, then turn right again and enter the "
+                    "first door", building, "O1")
+    assert out["plan"] == []
+    assert "could not follow 'turn right again' from C3r" in out["error"]
+
+
+def test_empty_input_is_an_error(building):
+    for text in ("", "   ", "\t"):
+        out = translate(text, building, "O1")
+        assert out["plan"] == [] and "empty" in out["error"]
+
+
+def test_a_walk_may_stop_in_a_corridor(building):
+    out = translate("exit the office and take a left", building, "O1")
+    assert out["plan"] == [["O1", "ool", "EO1l"]] and out["goal"] == "EO1l" and out["error"] is None
+
+
+def test_grounding_is_structural_not_by_id_spelling(building):
+    """Renaming every node (ids no longer say what they are) changes nothing but the names."""
+    mapping = {n: f"n{i}" for i, n in enumerate(sorted(building.nodes))}
+    renamed = nx.relabel_nodes(building, mapping)
+    text = "exit right, at the intersection turn right and enter the second door on the left"
+    a = translate(text, building, "O1")
+    b = translate(text, renamed, mapping["O1"])
+    assert [[mapping[u], x, mapping[v]] for u, x, v in a["plan"]] == b["plan"]
+
+
+def test_ground_reports_what_it_did(building):
+    found = ground(parse("exit right and enter the second door on the left"), GraphIndex(building), "O1")
+    assert found.goal == "O3" and not found.skipped and not found.unasked
+    assert [t["how"] for t in found.trace] == ["followed", "followed"]
+
+
+def test_node_link_round_trip_grounds_the_same(building):
+    again = from_node_link(to_node_link(building))
+    text = "go out, turn right, then take the second left"
+    assert translate(text, again, "O1")["plan"] == translate(text, building, "O1")["plan"]
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_generated_buildings_destinations_plan_shortest(seed):
+    """On our own generated buildings (if the generator is importable): every office by name."""
+    floorplan = pytest.importorskip("sim.floorplan")
+    ground_truth = pytest.importorskip("agent.ground_truth")
+    graph = ground_truth.behavioral_graph(floorplan.generate(seed=seed, offices=8))
+    gi = GraphIndex(graph)
+    offices = sorted(n for n, k in graph.nodes(data="kind") if k == "office")
+    start = offices[0]
+    for office in offices[1:]:
+        number = graph.nodes[office]["name"].split("-")[-1]
+        out = translate(f"go to office {number}", gi, start)
+        assert out["goal"] == office, out
+        assert is_walk(graph, start, out["plan"])
+        if nx.has_path(graph, start, office):
+            assert len(out["plan"]) == nx.shortest_path_length(graph, start, office)

@@ -1,0 +1,122 @@
+"""English -> route IR: what the grammar and Transformer make of the phrases people use."""
+from __future__ import annotations
+
+import pytest
+
+from agent.errors import BehavenavError
+from grammar.ir import LAST, Enter, Exit, Follow, Goal, PlaceRef, Turn
+from grammar.parse import parse, parse_tree, parser
+
+
+def kinds(text: str) -> list[str]:
+    return [type(s).__name__ for s in parse(text).steps]
+
+
+def test_exit_and_turn_merge_into_one_exit():
+    (step,) = parse("exit the office and take a left").steps
+    assert isinstance(step, Exit) and step.side == "left"
+    (step,) = parse("Go out, turn right.").steps
+    assert isinstance(step, Exit) and step.side == "right"
+    (step,) = parse("Turn left when you leave Room-1").steps
+    assert step == Exit("left", PlaceRef("room", "1"), step.text)
+
+
+def test_exit_side_in_many_wordings():
+    for text, side in [("exit to the left", "left"), ("Take a right out of Office 3", "right"),
+                       ("leave the room turning left", "left"), ("exit right", "right")]:
+        (step,) = parse(text).steps
+        assert isinstance(step, Exit) and step.side == side, text
+
+
+def test_follow_until_the_end_and_past_doors():
+    steps = parse("exit left, follow the corridor until the end, then turn right").steps
+    assert steps[1] == Follow(until="end", text=steps[1].text)
+    assert isinstance(steps[2], Turn) and steps[2].side == "right"
+    steps = parse("walk down the hallway past two doors").steps
+    assert [type(s) for s in steps] == [Follow] and steps[0].doors == 2
+
+
+def test_straight_through_the_intersection_and_the_hall():
+    (step,) = parse("keep going straight through the intersection").steps
+    assert step.through == "junction"
+    (step,) = parse("cross hall 1").steps
+    assert step.through == "hall" and step.hall == PlaceRef("hall", "1")
+
+
+def test_turns_at_ends_junctions_and_halls():
+    (step,) = parse("at the end of the hall take a right").steps
+    assert step == Turn("right", "end", text=step.text)
+    (step,) = parse("turn left at the second intersection").steps
+    assert (step.side, step.at, step.ordinal) == ("left", "junction", 2)
+    steps = parse("cross the hall and take the corridor on the left").steps
+    assert isinstance(steps[0], Follow) and steps[0].through == "hall"
+    assert isinstance(steps[1], Turn) and steps[1].side == "left"
+    (step,) = parse("turn to your right as you cross Hall-0").steps
+    assert (step.side, step.at) == ("right", "hall")
+
+
+def test_entering_by_ordinal_side_and_name():
+    (step,) = parse("enter the second door on your left").steps
+    assert (step.side, step.ordinal, step.place) == ("left", 2, None)
+    (step,) = parse("the kitchen is the third room on the right").steps
+    assert step == Enter("right", 3, PlaceRef("kitchen"), step.text)
+    (step,) = parse("go into the room directly across").steps
+    assert isinstance(step, Enter) and step.side == "across"
+    (step,) = parse("take the last door on the right before the hall").steps
+    assert step.ordinal == LAST and step.side == "right"
+    (step,) = parse("Office-9 will be the first door on the left").steps
+    assert step == Enter("left", 1, PlaceRef("office", "9"), step.text)
+
+
+def test_destinations_by_name():
+    assert parse("go to office 8").steps == (Goal(PlaceRef("office", "8"), "go to office 8"),)
+    (step,) = parse("to the kitchen").steps
+    assert isinstance(step, Goal) and step.place == PlaceRef("kitchen")
+    assert parse("Exit room 2 and turn left. Enter Office-5 on the right.").destination() == PlaceRef("office", "5")
+
+
+def test_clauses_joined_by_and_then_commas_and_sentences():
+    assert kinds("Exit the office, turn right, then at the intersection turn left and enter the "
+                 "first door on the right. Office 5 is there.") == ["Exit", "Turn", "Enter"]
+
+
+def test_case_punctuation_filler_and_misspellings_do_not_matter():
+    plain = parse("exit the office turn left follow the corridor until the end turn right "
+                  "enter the second door on the left").steps
+    noisy = parse("EXIT the office!!! um, so turn LEFT... then just follow the coridor all the way "
+                  "until the end; turn rigth & enter the 2nd doorway on your left-hand side please").steps
+    assert [(type(a), getattr(a, "side", None), getattr(a, "ordinal", None)) for a in plain] == \
+           [(type(b), getattr(b, "side", None), getattr(b, "ordinal", None)) for b in noisy]
+
+
+def test_landmarks_are_not_turns():
+    """'pass the photo on your left' describes the photo; only 'turn right' is a turn."""
+    steps = parse("Exit and go left. Walk past the photo on your left and the sofa on your right, "
+                  "then turn right into Office-4.").steps
+    assert [type(s) for s in steps] == [Exit, Enter]
+    assert steps[1] == Enter("right", None, PlaceRef("office", "4"), steps[1].text)
+
+
+def test_right_as_in_just():
+    (step,) = parse("enter the first door on the left, right past the clock").steps
+    assert (step.side, step.ordinal) == ("left", 1)
+
+
+def test_remarks_after_the_destination_are_ignored():
+    steps = parse("Exit left and enter the next door on the right. If you pass the shoes you have "
+                  "gone too far. Office 9 has a printer in the right corner.").steps
+    assert [type(s) for s in steps] == [Exit, Enter]
+
+
+def test_empty_and_wordless_input_are_errors():
+    with pytest.raises(BehavenavError, match="empty"):
+        parse("   ")
+    with pytest.raises(BehavenavError, match="no directions"):
+        parse("the quick brown fox")
+
+
+def test_the_parser_is_lalr_and_compiled_once():
+    assert parser() is parser()
+    assert parser().options.parser == "lalr"
+    tree = parse_tree("exit the office and take a left")
+    assert tree.data == "start"
