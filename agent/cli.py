@@ -16,11 +16,13 @@ from agent.errors import BehavenavError
 COMMANDS: dict[str, str] = {
     "world": "sim.cli_world",
     "translate": "grammar.cli_translate",
+    "datagen": "sim.cli_datagen",
 }
 
 _HELP = {
     "world": "generate a building, print its summary, write PNGs and its behavioral graph",
     "translate": "turn English directions (one per line on stdin) into triplet plans",
+    "datagen": "record expert demonstrations of the behaviors into a sharded dataset",
 }
 
 
