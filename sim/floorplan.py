@@ -35,6 +35,7 @@ WALL_HEIGHT = 2.5
 N_WALL_TEXTURES = 5     # few textures, reused on purpose: the paper's failure analysis depends on it
 LANDMARK_POOL = 1024    # procedurally drawn picture designs (see sim/landmark_designs.py)
 LANDMARK_SIZE = 0.6     # square pictures, metres
+HALL_LANDMARK_SIZE = 1.2  # hall pictures hang on the far wall, ~8 m away: bigger so they stay legible
 LANDMARK_Z = 1.0        # height of a picture's centre (m)
 MAX_OFFICES = 400       # landmark designs, not geometry, set this bound (about 2.3 pictures per office)
 
@@ -508,7 +509,7 @@ def _landmarks(rng, plan: FloorPlan) -> list[Landmark]:
     mouth (on the far wall, facing the robot that enters), and each junction arrival."""
     from sim.places import hall_mouth_id, junction_arrival_id  # naming lives with the graph nodes
 
-    specs: list[tuple[str, float, float, tuple[int, int]]] = []
+    specs: list[tuple[str, float, float, tuple[int, int], float]] = []
     half = CORRIDOR_WIDTH / 2
     off = WALL_THICKNESS / 2 + 0.01
     for o in plan.offices:
@@ -520,17 +521,18 @@ def _landmarks(rng, plan: FloorPlan) -> list[Landmark]:
         hi = (o.rect.x1 - d.x, o.rect.y1 - d.y)[0 if tx else 1]
         sign = (1 if hi >= lo else -1) * (1 if (tx + ty) > 0 else -1)
         shift = DOOR_WIDTH / 2 + 0.05 + LANDMARK_SIZE / 2
-        specs.append((o.id, d.x + tx * sign * shift + nx_ * off, d.y + ty * sign * shift + ny_ * off, (nx_, ny_)))
+        specs.append((o.id, d.x + tx * sign * shift + nx_ * off, d.y + ty * sign * shift + ny_ * off, (nx_, ny_),
+                      LANDMARK_SIZE))
     for h in plan.halls:
         cx, cy = h.rect.center
         for side in h.exits:
             far = OPPOSITE[side]
             fx, fy = SIDE_VEC[far]
             rx, ry = fy, -fx            # the robot's right when it heads towards `far`
-            lateral = 0.0 if far not in h.exits else half + 1.0
+            lateral = 0.0 if far not in h.exits else half + 0.2 + HALL_LANDMARK_SIZE / 2
             x = cx + fx * (HALL_HALF - off) + rx * lateral
             y = cy + fy * (HALL_HALF - off) + ry * lateral
-            specs.append((hall_mouth_id(h.id, side), x, y, (-fx, -fy)))
+            specs.append((hall_mouth_id(h.id, side), x, y, (-fx, -fy), HALL_LANDMARK_SIZE))
     for j in plan.junctions:
         for side in j.arms:
             hx, hy = -SIDE_VEC[side][0], -SIDE_VEC[side][1]     # heading of a robot arriving by `side`
@@ -542,11 +544,11 @@ def _landmarks(rng, plan: FloorPlan) -> list[Landmark]:
                 x = j.x - hx * (half + 1.5) + rx * (half - off)
                 y = j.y - hy * (half + 1.5) + ry * (half - off)
                 normal = (-rx, -ry)
-            specs.append((junction_arrival_id(j.id, side), x, y, normal))
+            specs.append((junction_arrival_id(j.id, side), x, y, normal, LANDMARK_SIZE))
     if len(specs) > LANDMARK_POOL:
         raise BehavenavError(
             f"this building needs {len(specs)} landmark pictures but the pool has {LANDMARK_POOL} designs; "
             f"use fewer offices (at most about {LANDMARK_POOL * 16 // 30})")
     designs = rng.choice(LANDMARK_POOL, size=len(specs), replace=False)
-    return [Landmark(i, int(designs[i]), place, x, y, LANDMARK_Z, normal)
-            for i, (place, x, y, normal) in enumerate(specs)]
+    return [Landmark(i, int(designs[i]), place, x, y, max(LANDMARK_Z, size / 2 + 0.3), normal, size)
+            for i, (place, x, y, normal, size) in enumerate(specs)]
