@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import networkx as nx
 import pytest
-from conftest import is_walk
+from grammar_fixtures import is_walk
 
 from agent.graph import from_node_link, to_node_link
 from grammar.ground import GraphIndex, ground
