@@ -36,7 +36,8 @@ LOOSE_EXIT = 50  # leaving a room though the words never said so (and which way)
 PASS = 40  # going straight through a junction/hall the words did not mention
 PASS_NAMED = 25  # ... when the destination is named, so passing is less of a guess
 BEND = 25  # following the corridor round a corner with only one way on, unmentioned
-ORDINAL_OFF = 50  # "the second door" that is really the first or third
+ORDINAL_OFF = 40  # "the second door" that is really the first or third
+ORDINAL_STEP = 15  # ... and each door further off
 SIDE_OFF = 50  # a named place on the other side than said
 DOOR_AS_TURN = 30  # "take the next right" meaning a door, not a corridor
 LATER_DOOR = 10  # each door passed when the words say just "the door on the left"
@@ -196,11 +197,12 @@ def _numbered(gi: GraphIndex, chain, side: Optional[str], back: Optional[str], s
 
 
 def _ordinal_penalty(ordinal: Optional[int], n: int, total: int) -> int:
+    """0 for the door the words count to; more the further off ("the fourth" of three: the third)."""
     if ordinal is None:
         return 0
-    if ordinal == LAST:
-        return 0 if n == total else ORDINAL_OFF
-    return 0 if n == ordinal else ORDINAL_OFF
+    want = total if ordinal == LAST else ordinal
+    off = abs(n - want)
+    return 0 if off == 0 else ORDINAL_OFF + ORDINAL_STEP * (off - 1)
 
 
 def _exit(step: Exit, gi: GraphIndex, node: str, back, start: str) -> list[Segment]:

@@ -302,11 +302,11 @@ def _drop_intensifiers(parts: list[Part], text: str) -> list[Part]:
 
 
 def _after_turn_verb(parts: list[Part], i: int) -> bool:
-    for prev in reversed(parts[:i]):
-        if prev.tag in ("immediate", "ord"):
-            continue
-        return prev.tag == "verb" and prev.value in ("turn", "go", "follow", "exit")
-    return False
+    """'turn right after the bike', 'a quick right after the fridge': here 'right' is the turn."""
+    if i == 0:
+        return False
+    prev = parts[i - 1]
+    return prev.tag in ("immediate", "ord") or (prev.tag == "verb" and prev.value in ("turn", "go", "follow", "exit"))
 
 
 class _Features:
@@ -483,8 +483,10 @@ def _steps_of(group: list[Part], f: "_Features", text: str) -> list[Step]:
             ordinal = f.corridor["ordinal"]
         if ordinal == "another":
             ordinal = None
-        where = f.at or f.until
-        return [Turn(lr[0], where, ordinal, f.immediate, f.hall, words, f.again)]
+        turn = Turn(lr[0], f.at, ordinal, f.immediate, f.hall, words, f.again)
+        if f.until and not f.at:  # "make a right until the corridor ends": turn, then go to the end
+            return [turn, Follow(until=f.until, hall=f.hall, text=words)]
+        return [turn]
 
     if ("turn" in verbs or "around" in verbs) and f.junction_named and not lr:
         return [Turn(None, "junction", f.ordinal if isinstance(f.ordinal, int) else None, f.immediate, None, words)]
