@@ -45,7 +45,7 @@ WHERE_OFF = 30  # "at the end" / "at the hall" where the turn is not quite that
 IMMEDIATE_OFF = 30  # "immediately" but only after walking on
 WRONG_EXIT = 80  # "exit to the left" when that room's door only leads right
 INTO_ONLY = 20  # "through the hall" read as "into the hall" (the next phrase says which way)
-END_IN_CORRIDOR = 40  # the words stop in a corridor: the walk may stop there too
+END_IN_CORRIDOR = 60  # the words stop in a corridor: the walk may stop there too
 EXIT_ACROSS = 30  # "exit the room" with nothing else: the door across is the only place to be
 
 _BENDS = ("ccl", "ccr", "chl", "chr")

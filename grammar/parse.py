@@ -312,7 +312,7 @@ def _after_turn_verb(parts: list[Part], i: int) -> bool:
 class _Features:
     """What one verb group says, pulled out of its phrases (nested ones included)."""
 
-    def __init__(self, group: list[Part]):
+    def __init__(self, group: list[Part], text: str = ""):
         self.verbs = [p.value for p in group if p.tag == "verb"]
         self.sides: list[str] = []
         self.door: Optional[dict] = None
@@ -327,6 +327,9 @@ class _Features:
         self.doors_passed: Optional[int] = None
         self.immediate = any(p.tag == "immediate" for p in group)
         self.after_where: Optional[str] = None
+        # "across the hallway" (the door facing you), not "the opposite corridor"
+        self.across_word = any(p.tag == "side" and p.value == "across" and "cross" in text[p.start:p.end].lower()
+                               for p in group)
         self.again = any(p.tag == "again" or (p.tag in ("ord", "nth_side", "door", "corridor")
                                               and _ordinal_of(p) == "another") for p in group)
         landmark = False  # after "past the sofa", "on your left" and "the door" describe the sofa
@@ -414,7 +417,9 @@ def _ordinal_of(p: Part) -> object:
 
 def _group_steps(group: list[Part], text: str) -> tuple[list[Step], bool]:
     """The meaning of one verb group, and whether it ends listing landmarks."""
-    f = _Features(group)
+    f = _Features(group, text)
+    if group[0].tag == "before" and group[0].value is None:
+        return [], False  # "before you turn the corner, ...": a bound, not a step
     steps = _steps_of(group, f, text)
     if f.after_where and steps and isinstance(steps[0], (Enter, Turn)):
         words = text[group[0].start:group[-1].end]
@@ -447,7 +452,7 @@ def _steps_of(group: list[Part], f: "_Features", text: str) -> list[Step]:
     if "cross" in verbs and dest is not None and dest.kind == "room" and dest.number is None and door is None:
         dest = None  # "cross the room to the next corridor": the hall
         f.has_hall = True
-    if "across" in f.sides and f.corridor and door is None and dest is None and not lr:
+    if f.across_word and f.corridor and door is None and dest is None and not lr:
         return [Enter("across", None, None, words)]  # "go straight across the hallway"
     if door and door["nth_side"] and dest is None and "enter" not in verbs:
         ordinal = None if door["ordinal"] == "another" else door["ordinal"]
@@ -488,6 +493,9 @@ def _steps_of(group: list[Part], f: "_Features", text: str) -> list[Step]:
             return [turn, Follow(until=f.until, hall=f.hall, text=words)]
         return [turn]
 
+    corners = next((p.value[0] for p in group if p.tag == "count" and p.value[1] == "junction"), None)
+    if corners and not lr and 0 < corners <= 4:  # "take two corners"
+        return [Turn(None, "junction", text=words, again=True) for _ in range(corners)]
     if ("turn" in verbs or "around" in verbs) and f.junction_named and not lr:
         return [Turn(None, "junction", f.ordinal if isinstance(f.ordinal, int) else None, f.immediate, None, words)]
     if f.until is not None or f.doors_passed is not None:
