@@ -17,11 +17,12 @@ from gymnasium import spaces
 
 from agent.errors import BehavenavError
 from sim.floorplan import generate
-from sim.world import DEFAULT_FOV_DEG, IMAGE_HEIGHT, IMAGE_WIDTH, ROBOT_RADIUS, World
+from sim.robot import IMAGE_HEIGHT, IMAGE_WIDTH, MAX_OMEGA, MAX_VX, MAX_VY, ROBOT_RADIUS
+from sim.world import DEFAULT_FOV_DEG, World
 
-VMAX_X = 0.5      # m/s forward/backward
-VMAX_Y = 0.3      # m/s sideways
-WMAX = 1.0        # rad/s
+VMAX_X = MAX_VX   # m/s forward/backward
+VMAX_Y = MAX_VY   # m/s sideways
+WMAX = MAX_OMEGA  # rad/s
 
 
 class BehaveNavEnv(gym.Env):

@@ -124,14 +124,15 @@ def integrate(plan: FloorPlan, pose: Pose, command: Command, dt: float) -> tuple
 
     Motion is the exact SE(2) exponential of the twist, cut into substeps of at most MAX_SUBSTEP.  A
     substep that would overlap a wall is replaced by its world-x or world-y part alone (sliding along the
-    axis-aligned wall) or dropped; turning is never blocked (the body is a disc).
+    axis-aligned wall) or, when neither fits, shortened by bisection to the point of contact; turning is
+    never blocked (the body is a disc).
     """
     vx, vy, w = (float(c) for c in command)
     x, y, th = (float(p) for p in pose)
     n = max(1, math.ceil(math.hypot(vx, vy) * dt / MAX_SUBSTEP))
     h = dt / n
     collided = False
-    for _ in range(n):
+    for k in range(n):
         a = w * h
         if abs(a) < 1e-9:
             fx, fy = vx * h, vy * h
@@ -148,5 +149,13 @@ def integrate(plan: FloorPlan, pose: Pose, command: Command, dt: float) -> tuple
                 x = x + dx
             elif abs(dy) > 1e-12 and disc_free(plan, x, y + dy):
                 y = y + dy
+            else:   # blocked: close in on the wall (bisection), so the robot stops at contact
+                lo, hi = 0.0, 1.0
+                for _ in range(12):
+                    mid = (lo + hi) / 2
+                    lo, hi = (mid, hi) if disc_free(plan, x + dx * mid, y + dy * mid) else (lo, mid)
+                x, y = x + dx * lo, y + dy * lo
+                if abs(w) < 1e-9:   # a straight push stays blocked: skip the remaining substeps
+                    break
         th = _wrap(th + a)
     return (x, y, th), collided

@@ -7,13 +7,10 @@ Design choices, and why:
   (N_WALL_TEXTURES bodies in all), floor and ceiling are one quad each, and every landmark picture is a
   single textured quad body (one body each, so that segmentation masks tell which picture is in view).
   TinyRenderer culls back faces, so each wall contributes its two faces and the end caps you can see.
-* **Motion** is kinematic and checked analytically against the wall boxes (each wall segment thickened
-  to WALL_THICKNESS; the robot is a disc of ROBOT_RADIUS).  That test is exact, fast and independent of
-  physics tuning.  A control step is split into substeps no longer than ``MAX_SUBSTEP`` (well under half of
-  WALL_THICKNESS + 2 * ROBOT_RADIUS), so the robot never tunnels through a wall at any speed.  On contact
-  the robot *stops* at the last free position (found by bisection, so it ends within ~1 mm of the wall)
-  and ``collided`` is reported; the rotation of that step still completes, because a cylinder can always
-  turn in place (otherwise a robot pressed against a wall could never turn away).
+* **Motion** is :func:`sim.kinematics.integrate`: exact disc-versus-wall-box geometry in substeps of at
+  most 5 cm (so the robot never tunnels through a wall at any speed), sliding along a wall on contact
+  and reporting ``collided``.  The expert is planned and checked with the same function, so expert data
+  recorded here and motion during evaluation follow one rule.
 * The camera sits at the robot's centre, CAMERA_HEIGHT above the floor, looking along the heading.  The
   robot's own cylinder is invisible to it: seen from inside, all its faces are back faces.
 * ``fov_deg`` is the *horizontal* field of view (how camera specs are usually written); the vertical one
@@ -30,24 +27,20 @@ import pybullet as p
 
 from agent.errors import BehavenavError
 from sim.floorplan import CELL, LANDMARK_POOL, N_WALL_TEXTURES, WALL_HEIGHT, WALL_THICKNESS, FloorPlan
+from sim import kinematics
 from sim.landmark_designs import design_image
+from sim.robot import CAMERA_HEIGHT, CONTROL_DT, FOV_DEG, IMAGE_HEIGHT, IMAGE_WIDTH, ROBOT_HEIGHT, ROBOT_RADIUS
 from sim.textures import (CEILING_TEXTURE_METRES, FLOOR_TEXTURE_METRES, WALL_TEXTURE_METRES, ceiling_texture,
                           floor_texture, texture_file, wall_texture)
 
-ROBOT_RADIUS = 0.25
-ROBOT_HEIGHT = 1.0
-CAMERA_HEIGHT = 0.9
 # The eye sits this far ahead of the robot's centre.  Not for realism: TinyRenderer drops triangles, or
 # spins for seconds, when a vertex lies exactly in the plane through the eye across the view direction
 # (depth 0, division by zero).  Geometry is on a 0.05 m grid and graph poses are "round", so an offset
 # that is no multiple of 0.05 m keeps such exact coincidences away.
 CAMERA_FORWARD = 0.0137
-IMAGE_WIDTH, IMAGE_HEIGHT = 160, 120
-DEFAULT_FOV_DEG = 75.0           # horizontal
+DEFAULT_FOV_DEG = FOV_DEG        # horizontal
 NEAR_M = 0.05                    # < the closest a wall face can get to the camera (ROBOT_RADIUS)
 FAR_M = 60.0                     # beyond this nothing is drawn (white); costs little, see benchmarks/render_fps.py
-MAX_SUBSTEP = 0.05               # metres per collision substep; walls are >= 0.6 m thick once inflated
-MAX_SUBSTEP_ANGLE = 0.1          # radians per substep, so curved paths are followed closely
 FLAT_TILE_M = 4.0                # floor/ceiling tile size (render speed, see _flat_mesh)
 WALL_PIECE_M = 2.5               # long wall faces are drawn in pieces at most this long (render speed)
 PICTURE_FRAME_PX = 4             # dark frame drawn round each landmark picture (of 64 px)
@@ -63,29 +56,9 @@ class StepResult:
 
 
 def wall_boxes(plan: FloorPlan) -> np.ndarray:
-    """Solid wall boxes as rows (xmin, xmax, ymin, ymax).
-
-    A segment is thickened by WALL_THICKNESS across, and lengthened by half of it at an end where no
-    collinear wall continues, so that corners and T-joints are closed; door openings shrink by the same
-    amount, which is also what the renderer draws.
-    """
-    h = WALL_THICKNESS / 2
-    ends: dict[tuple[str, float, float], int] = {}
-    for w in plan.walls:
-        key = "h" if w.y0 == w.y1 else "v"
-        for pt in ((w.x0, w.y0), (w.x1, w.y1)):
-            ends[(key, *pt)] = ends.get((key, *pt), 0) + 1
-    rows = []
-    for w in plan.walls:
-        if w.y0 == w.y1:
-            a, b = sorted((w.x0, w.x1))
-            ea, eb = (h if ends[("h", s, w.y0)] == 1 else 0.0 for s in (a, b))
-            rows.append((a - ea, b + eb, w.y0 - h, w.y0 + h))
-        else:
-            a, b = sorted((w.y0, w.y1))
-            ea, eb = (h if ends[("v", w.x0, s)] == 1 else 0.0 for s in (a, b))
-            rows.append((w.x0 - h, w.x0 + h, a - ea, b + eb))
-    return np.array(rows, dtype=np.float64).reshape(-1, 4)
+    """Solid wall boxes as rows (xmin, xmax, ymin, ymax), the very boxes that motion collides with
+    (:func:`sim.kinematics.wall_boxes`), so what is drawn is what stops the robot."""
+    return kinematics.wall_boxes(plan)[:, [0, 2, 1, 3]]
 
 
 class _Mesh:
@@ -186,7 +159,7 @@ class World:
     """A building, a robot and its camera, in a private pybullet client (several may coexist)."""
 
     def __init__(self, plan: FloorPlan, gui: bool = False, fov_deg: float = DEFAULT_FOV_DEG,
-                 control_dt: float = 0.1, width: int = IMAGE_WIDTH, height: int = IMAGE_HEIGHT,
+                 control_dt: float = CONTROL_DT, width: int = IMAGE_WIDTH, height: int = IMAGE_HEIGHT,
                  far: float = FAR_M) -> None:
         if not isinstance(plan, FloorPlan):
             raise BehavenavError(f"World needs a FloorPlan (from sim.floorplan.generate), got {type(plan).__name__}")
@@ -276,14 +249,11 @@ class World:
     # ---------------------------------------------------------------- motion
     def clearance(self, x: float, y: float) -> float:
         """Distance from (x, y) to the nearest wall surface (0 inside a wall)."""
-        b = self._boxes
-        dx = np.maximum(np.maximum(b[:, 0] - x, x - b[:, 1]), 0.0)
-        dy = np.maximum(np.maximum(b[:, 2] - y, y - b[:, 3]), 0.0)
-        return float(np.sqrt(dx * dx + dy * dy).min()) if len(b) else math.inf
+        return float(kinematics.clearance(self.plan, np.array([[x, y]], dtype=float))[0])
 
     def is_free(self, x: float, y: float) -> bool:
         """Whether the robot's disc fits at (x, y) without touching a wall."""
-        return self.clearance(x, y) > ROBOT_RADIUS
+        return kinematics.disc_free(self.plan, x, y)
 
     def reset_robot(self, x: float, y: float, yaw: float) -> None:
         """Put the robot at (x, y) facing ``yaw`` (rad); the spot must be free."""
@@ -305,31 +275,11 @@ class World:
 
     def step(self, vx: float, vy: float, omega: float) -> StepResult:
         """Move for one control period at robot-frame velocities (vx forward, vy left, in m/s; omega in
-        rad/s, counter-clockwise).  Walls stop the translation (see module docstring)."""
+        rad/s, counter-clockwise).  Motion is :func:`sim.kinematics.integrate`, the same rule the expert
+        is planned and checked with: walls stop or slide the robot, never let it through."""
         vx, vy, omega = _number(vx, "vx"), _number(vy, "vy"), _number(omega, "omega")
-        x, y, yaw = self._pose
-        dt = self.control_dt
-        n = max(1, math.ceil(max(math.hypot(vx, vy) * dt / MAX_SUBSTEP, abs(omega) * dt / MAX_SUBSTEP_ANGLE)))
-        h = dt / n
-        collided = False
-        for k in range(n):
-            mid = yaw + omega * h * (k + 0.5)
-            c, s = math.cos(mid), math.sin(mid)
-            nx, ny = x + (vx * c - vy * s) * h, y + (vx * s + vy * c) * h
-            if self.is_free(nx, ny):
-                x, y = nx, ny
-                continue
-            lo, hi = 0.0, 1.0          # bisect for the last free point on this substep
-            for _ in range(12):
-                mid_t = (lo + hi) / 2
-                if self.is_free(x + (nx - x) * mid_t, y + (ny - y) * mid_t):
-                    lo = mid_t
-                else:
-                    hi = mid_t
-            x, y = x + (nx - x) * lo, y + (ny - y) * lo
-            collided = True
-            break
-        self._set_pose(x, y, yaw + omega * dt)
+        pose, collided = kinematics.integrate(self.plan, self._pose, (vx, vy, omega), self.control_dt)
+        self._set_pose(*pose)
         return StepResult(collided, self._pose)
 
     # ---------------------------------------------------------------- camera

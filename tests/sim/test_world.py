@@ -8,7 +8,8 @@ from PIL import Image
 from agent.errors import BehavenavError
 from agent.ground_truth import behavioral_graph
 from sim.floorplan import CORRIDOR_WIDTH, WALL_THICKNESS, generate
-from sim.world import ROBOT_RADIUS, World, save_view_png
+from sim.robot import ROBOT_RADIUS
+from sim.world import World, save_view_png
 
 SEED, OFFICES = 3, 6
 
