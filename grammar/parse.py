@@ -52,15 +52,18 @@ class Part(NamedTuple):
 
 
 def _span(items) -> tuple[int, int]:
-    starts, ends = [], []
+    """Character span of a phrase: from its first child to its last (children are in text order)."""
+    first = last = None
     for item in items:
-        if isinstance(item, Token):
-            starts.append(item.start_pos)
-            ends.append(item.end_pos)
-        elif isinstance(item, Part):
-            starts.append(item.start)
-            ends.append(item.end)
-    return (min(starts), max(ends)) if starts else (0, 0)
+        if item is not None:
+            if first is None:
+                first = item
+            last = item
+    if first is None:
+        return 0, 0
+    start = first.start_pos if isinstance(first, Token) else first.start
+    end = last.end_pos if isinstance(last, Token) else last.end
+    return start, end
 
 
 def _number(text: str) -> int:
