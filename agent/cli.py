@@ -14,12 +14,14 @@ from agent.errors import BehavenavError
 
 #: subcommand name -> module that implements it
 COMMANDS: dict[str, str] = {
+    "demo": "agent.cli_demo",
     "world": "sim.cli_world",
     "translate": "grammar.cli_translate",
     "datagen": "sim.cli_datagen",
 }
 
 _HELP = {
+    "demo": "generate a building, give the robot a direction in English, run it",
     "world": "generate a building, print its summary, write PNGs and its behavioral graph",
     "translate": "turn English directions (one per line on stdin) into triplet plans",
     "datagen": "record expert demonstrations of the behaviors into a sharded dataset",

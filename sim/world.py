@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pybullet as p
+from sim._pybullet import p
 
 from agent.errors import BehavenavError
 from sim.floorplan import CELL, LANDMARK_POOL, N_WALL_TEXTURES, WALL_HEIGHT, WALL_THICKNESS, FloorPlan
