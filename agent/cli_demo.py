@@ -59,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
         raise BehavenavError(f"--start must be an office (e.g. O1), got {args.start} ({graph.nodes[args.start].get('kind')})")
     w, h = floor.size
     print(f"building    seed {args.seed}: {len(floor.offices)} offices, {len(floor.corridors)} corridors, "
-          f"{len(floor.junctions)} junctions, {len(floor.halls)} hall{"s" if len(floor.halls) != 1 else ""}, {w:.0f} m x {h:.0f} m")
+          f"{len(floor.junctions)} junctions, {len(floor.halls)} hall{'s' if len(floor.halls) != 1 else ''}, {w:.0f} m x {h:.0f} m")
     save_map_png(floor, out / "map.png", graph=graph)
     print(f"map         {out / 'map.png'}")
 
