@@ -56,8 +56,8 @@ def translate(text: str, graph: Union[nx.DiGraph, GraphIndex], start: str, *, ex
     """English -> ``{"instruction", "plan", "goal", "error", "ambiguous", "notes"}`` (+ ``ir``, ``trace``).
 
     The policy, in short: every phrase must be followed (loosely is fine: a miscounted door, a
-    corridor followed round a bend).  When the words *name* the destination and the walk gets
-    there, the name decides: a turn the words leave out is filled in, and a single phrase the map
+    corridor followed round a bend).  When the words *name* the destination (pick out one place)
+    and the walk gets there, the name decides: a turn the words leave out is filled in, and a single phrase the map
     cannot match (often a landmark remark read as a turn) is reported in ``notes`` rather than
     failing the whole direction.  Without a named destination the words are all there is, so a
     phrase that cannot be followed, a gap in the route, or an impossible exit is an ``error`` with
@@ -77,7 +77,10 @@ def translate(text: str, graph: Union[nx.DiGraph, GraphIndex], start: str, *, ex
             result["trace"] = {}
         return result
     dest = route.destination()
-    named = dest is not None and found.goal is not None and found.goal in gi.places.matches(dest)
+    # "Named" means the words pick out one place ("office 3", "the kitchen" on a map with one
+    # kitchen), not a kind of place ("the office") that many doors fit.
+    exact = {n for n, pen in gi.places.matches(dest).items() if pen == 0} if dest is not None else set()
+    named = len(exact) == 1 and found.goal in exact
     notes = result["notes"]
     not_followed = [f"could not follow {route.steps[k].text!r} from {node}: {_why(route.steps[k], node, gi)}"
                     for k, node in found.skipped]
@@ -89,13 +92,17 @@ def translate(text: str, graph: Union[nx.DiGraph, GraphIndex], start: str, *, ex
         u, b, v = found.unasked[0]
         result["error"] = (f"the directions leave out a step: the nearest walk that fits needs "
                            f"'{b}' from {u} to {v}, which no phrase asks for")
-    elif dest is None and (bad := _impossible(found, route)):
+    elif not named and (bad := _impossible(found, route)):
         result["error"] = bad
     else:
         result["plan"] = [list(e) for e in found.edges]
         result["goal"] = found.goal
         result["ambiguous"] = found.ambiguous
         notes.extend(not_followed)
+        for entry in found.trace:
+            if str(entry.get("how", "")).startswith("no door to the"):
+                notes.append(f"{entry['phrase']!r}: {entry['from']} has {entry['how']}; "
+                             f"left the other way, towards the named destination")
         if found.unasked:
             notes.append("filled in what the words leave out: "
                          + ", ".join(f"{u} {b} {v}" for u, b, v in found.unasked))

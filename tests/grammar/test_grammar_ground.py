@@ -79,6 +79,11 @@ def test_unknown_place_is_a_specific_error(building):
 def test_impossible_exit_is_an_error_not_a_plan(building):
     out = translate("exit to the right", building, "O2")
     assert out["plan"] == [] and "O2 has no door to the right" in out["error"]
+    # a kind of place ("the office") does not excuse it either; only a name that picks one place does
+    out = translate("exit to the right and enter the office on the left", building, "O2")
+    assert out["plan"] == [] and "O2 has no door to the right" in out["error"]
+    out = translate("exit to the right and go into office 3", building, "O2")
+    assert out["goal"] == "O3" and out["error"] is None and "no door to the right" in " ".join(out["notes"])
 
 
 def test_impossible_turn_names_the_phrase_and_the_node(building):
