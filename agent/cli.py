@@ -18,6 +18,8 @@ COMMANDS: dict[str, str] = {
     "world": "sim.cli_world",
     "translate": "grammar.cli_translate",
     "datagen": "sim.cli_datagen",
+    "train": "agent.cli_train",
+    "eval": "agent.cli_eval",
 }
 
 _HELP = {
@@ -25,6 +27,8 @@ _HELP = {
     "world": "generate a building, print its summary, write PNGs and its behavioral graph",
     "translate": "turn English directions (one per line on stdin) into triplet plans",
     "datagen": "record expert demonstrations of the behaviors into a sharded dataset",
+    "train": "train behaviors and perception models from a dataset",
+    "eval": "evaluate behaviors, perception or missions on unseen buildings",
 }
 
 
