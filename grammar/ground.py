@@ -330,7 +330,7 @@ def _follow(step: Follow, gi: GraphIndex, node: str, back) -> list[Segment]:
     return [Segment((), node, back, 0)]
 
 
-def _enter(step: Enter, gi: GraphIndex, node: str, back, start: str, named: bool) -> list[Segment]:
+def _enter(step: Enter, gi: GraphIndex, node: str, back, start: str) -> list[Segment]:
     places = gi.places
     match = places.matches(step.place) if step.place is not None else None
     segs: list[Segment] = []
@@ -382,7 +382,7 @@ def _goal(step: Goal, gi: GraphIndex, node: str, back, start: str) -> list[Segme
     return segs
 
 
-def segments(step: Step, gi: GraphIndex, node: str, back, start: str, named: bool) -> list[Segment]:
+def segments(step: Step, gi: GraphIndex, node: str, back, start: str) -> list[Segment]:
     """The ways ``step`` can be done from ``node`` (``back``: the place just left, if any)."""
     if isinstance(step, Exit):
         return _exit(step, gi, node, back, start)
@@ -402,13 +402,13 @@ def segments(step: Step, gi: GraphIndex, node: str, back, start: str, named: boo
         else:
             segs = _follow(step, gi, node, back)
     else:
-        segs = _enter(step, gi, node, back, start, named)
+        segs = _enter(step, gi, node, back, start)
     if node == start and gi.is_place(node) and not (isinstance(step, Turn) and segs):
         # The words skipped leaving the room ("go down the hall and ..."): leave either way.
         for b in ("ool", "oor"):
             t = gi.out[node].get(b)
             if t is not None:
-                for s in segments(step, gi, t, node, start, named):
+                for s in segments(step, gi, t, node, start):
                     segs.append(Segment(((node, b, t),) + s.edges, s.end, s.back,
                                         s.penalty + LOOSE_EXIT, "left the room first"))
     return segs
@@ -423,7 +423,6 @@ def ground(route: Route, graph: Union[nx.DiGraph, GraphIndex], start: str) -> Gr
         raise BehavenavError(f"start {start!r} is not a node of the graph")
     steps = route.steps
     n = len(steps)
-    named = route.destination() is not None
     ends_in_corridor = n > 0 and not isinstance(steps[-1], (Enter, Goal))
     tick = itertools.count()
     State = tuple  # (node, k, back)
@@ -458,7 +457,7 @@ def ground(route: Route, graph: Union[nx.DiGraph, GraphIndex], start: str) -> Gr
         if k < n:
             key = (k, node, back)
             if key not in seg_cache:
-                seg_cache[key] = segments(steps[k], gi, node, back, start, named)
+                seg_cache[key] = segments(steps[k], gi, node, back, start)
             for s in seg_cache[key]:
                 push((s.end, k + 1, s.back), s.penalty, s.edges, s.note or ("followed" if not s.penalty else "loosely"))
             push((node, k + 1, back), SKIP, (), "skipped")
