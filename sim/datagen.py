@@ -423,7 +423,7 @@ def npz_bytes(arrays: dict[str, np.ndarray]) -> bytes:
             info.compress_type = zipfile.ZIP_DEFLATED
             info.external_attr = 0o644 << 16
             with zf.open(info, "w", force_zip64=True) as f:
-                np.lib.format.write_array(f, np.ascontiguousarray(a), allow_pickle=False)
+                np.lib.format.write_array(f, a if a.flags.c_contiguous else np.ascontiguousarray(a), allow_pickle=False)
     return buf.getvalue()
 
 
@@ -446,7 +446,7 @@ def shard_meta(path: Path) -> dict[str, Any] | None:
     """The metadata stamped into a shard, or None if the file is missing or unreadable (partial)."""
     try:
         with np.load(path, allow_pickle=False) as z:
-            return json.loads(str(z["meta"]))
+            return json.loads(z["meta"].item())
     except Exception:
         return None
 
