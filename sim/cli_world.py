@@ -39,6 +39,8 @@ def register(subparsers) -> argparse.ArgumentParser:
                         "(needs PyBullet)")
     p.add_argument("--view-scale", type=int, default=1, metavar="N",
                    help="enlarge the --view-png picture N times, nearest neighbour (default 1: the camera's pixels)")
+    p.add_argument("--gui", action="store_true",
+                   help="open the building in a PyBullet window (needs a screen) until the window is closed or Ctrl-C")
     p.add_argument("--graph-out", metavar="FILE.json", help="write the ground-truth graph as node-link JSON")
     p.add_argument("--triplets-out", metavar="FILE.txt", help="write the ground-truth graph as triplet text")
     p.set_defaults(func=run)
@@ -127,7 +129,24 @@ def run(args: argparse.Namespace) -> int:
                        f"yaw={math.degrees(pose[2]):.0f} deg, facing the door of {plan.offices[0].id})")
     for line in written:
         print(f"  wrote       {line}")
+    if args.gui:
+        _show_gui(plan)
     return 0
+
+
+def _show_gui(plan) -> None:
+    """Keep a PyBullet GUI window on the building open until it is closed or Ctrl-C."""
+    import time
+    World, _ = _world_api()
+    with World(plan, gui=True) as world:
+        o = plan.offices[0]
+        world.reset_robot(*o.rect.center, 0.0)
+        print("  gui         PyBullet window open; close it or press Ctrl-C to quit")
+        try:
+            while world.is_connected():
+                time.sleep(0.1)
+        except KeyboardInterrupt:
+            pass
 
 
 def _world_api():

@@ -325,6 +325,10 @@ class World:
         """The private pybullet client id (pass it as physicsClientId)."""
         return self._client
 
+    def is_connected(self) -> bool:
+        """False once closed, or once a GUI window was closed by its user."""
+        return self._client >= 0 and bool(p.isConnected(physicsClientId=self._client))
+
     def close(self) -> None:
         """Disconnect the pybullet client; safe to call twice."""
         if self._client >= 0:
