@@ -19,6 +19,8 @@ Design choices, and why:
 from __future__ import annotations
 
 import math
+import os
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -176,6 +178,10 @@ class World:
         self.width, self.height = _size(width, "width"), _size(height, "height")
         self._boxes = wall_boxes(plan)
         self._client = -1
+        if gui and sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
+            # pybullet's GUI would print X11 noise and exit the whole process: refuse clearly instead
+            raise BehavenavError("--gui needs a screen, but DISPLAY is not set; run without --gui "
+                                 "(headless rendering works everywhere)")
         self._client = p.connect(p.GUI if gui else p.DIRECT)
         if self._client < 0:
             raise BehavenavError("could not start pybullet" + (" with a GUI (is a display available? only one GUI per process)" if gui else ""))
