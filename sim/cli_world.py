@@ -101,8 +101,11 @@ def run(args: argparse.Namespace) -> int:
     if len(set(outputs.values())) < len(outputs):
         raise BehavenavError("output options name the same file twice")
 
-    if "--view-png" in outputs:
+    if "--view-png" in outputs or args.gui:
         _world_api()            # fail before printing anything if the PyBullet world is missing
+    if args.gui:
+        from sim.world import check_gui_available
+        check_gui_available()
     plan = generate(args.seed, offices=args.offices, halls=args.halls)
     graph = behavioral_graph(plan)
     print(format_summary(plan, graph, summary(graph)))

@@ -50,6 +50,13 @@ LIGHT = dict(lightDirection=[0.4, 0.7, 1.0], lightColor=[1.0, 1.0, 1.0], lightDi
              lightAmbientCoeff=0.72, lightDiffuseCoeff=0.42, lightSpecularCoeff=0.0, shadow=0)
 
 
+def check_gui_available() -> None:
+    """pybullet's GUI prints X11 noise and exits the whole process without a screen: refuse clearly."""
+    if sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
+        raise BehavenavError("--gui needs a screen, but DISPLAY is not set; run without --gui "
+                             "(headless rendering works everywhere)")
+
+
 @dataclass(frozen=True)
 class StepResult:
     """Outcome of one control period: whether a wall stopped the robot, and the pose it ended in."""
@@ -178,10 +185,8 @@ class World:
         self.width, self.height = _size(width, "width"), _size(height, "height")
         self._boxes = wall_boxes(plan)
         self._client = -1
-        if gui and sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
-            # pybullet's GUI would print X11 noise and exit the whole process: refuse clearly instead
-            raise BehavenavError("--gui needs a screen, but DISPLAY is not set; run without --gui "
-                                 "(headless rendering works everywhere)")
+        if gui:
+            check_gui_available()
         self._client = p.connect(p.GUI if gui else p.DIRECT)
         if self._client < 0:
             raise BehavenavError("could not start pybullet" + (" with a GUI (is a display available? only one GUI per process)" if gui else ""))
