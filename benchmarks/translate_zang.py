@@ -4,7 +4,8 @@
 
 Prints exact match (plan == gold), goal match, skeleton match (plans equal once ``cf`` is dropped),
 the share with an error, and instructions per second (parse + ground, one core, maps loaded and the
-parser compiled before the clock starts; best of --repeat runs, since the machine may be shared).
+parser compiled before the clock starts; best of --repeat runs, since the machine may be shared;
+CPU time of this process is printed too, as it is what a busy shared machine distorts least).
 Deterministic: no randomness anywhere.  Each run starts from fresh graph indexes' caches only on the
 first repeat; later repeats reuse the per-graph caches (chains, place matches), as a long-running
 translator would.
@@ -44,11 +45,12 @@ def main(argv: list[str] | None = None) -> int:
 
     exact = goal = skel = errors = 0
     misses = []
-    runs = []
+    runs, cpu = [], []
     for _ in range(max(1, args.repeat)):  # best of N: the machine is shared, the minimum is the code's speed
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         outs = [translate(r["instruction"], maps[r["map"]], r["start"]) for r in rows]
         runs.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
     seconds = min(runs)
     for r, out in zip(rows, outs):
         behaviors = [b for _, b, _ in out["plan"]]
@@ -64,8 +66,9 @@ def main(argv: list[str] | None = None) -> int:
               f"  gold: {' '.join(r['gold_behaviors'])}\n  ours: {' '.join(b for _, b, _ in out['plan'])}"
               f"  error: {out['error']}")
     print(f"split={args.split} n={n} exact={exact / n:.1%} goal={goal / n:.1%} skeleton={skel / n:.1%} "
-          f"errors={errors / n:.1%} rate={n / seconds:.0f} instructions/s "
-          f"(first run, cold per-map caches: {n / runs[0]:.0f}/s)")
+          f"errors={errors / n:.1%} rate={n / seconds:.0f} instructions/s wall, "
+          f"{n / min(cpu):.0f}/s of CPU time (one core; first run, cold per-map caches: "
+          f"{n / runs[0]:.0f}/s wall)")
     return 0
 
 

@@ -421,18 +421,34 @@ def ground(route: Route, graph: Union[nx.DiGraph, GraphIndex], start: str) -> Gr
     gi = index(graph)
     if start not in gi.out:
         raise BehavenavError(f"start {start!r} is not a node of the graph")
-    steps = route.steps
+    # Skipping a phrase or walking an unasked edge costs a whole phrase, so when some walk does
+    # without both, a search without them finds the same best walk (and its ties) - much faster.
+    found = _search(route.steps, gi, start, relax=False)
+    if found is None or found[1][0] >= SKIP:
+        found = _search(route.steps, gi, start, relax=True)
+    if found is None:
+        return Grounding([], None, SKIP * max(len(route.steps), 1), [(0, start)], [], False, [],
+                         [{"error": f"no walk from {start} reaches a place"}])
+    parent, (pen, _length, state), ties = found
+    edges, trace, skipped = _unwind(parent, state, route.steps)
+    unasked = [tuple(t["unasked"]) for t in trace if "unasked" in t]
+    return Grounding(edges, state[0], pen, skipped, unasked, bool(ties), ties, trace)
+
+
+def _search(steps: tuple[Step, ...], gi: GraphIndex, start: str, relax: bool):
+    """Dijkstra over (node, next step, back) by (penalty, edges).  ``relax``: also allow skipping a
+    phrase and walking edges no phrase asked for.  Returns (parents, best final, tied goals)."""
     n = len(steps)
     ends_in_corridor = n > 0 and not isinstance(steps[-1], (Enter, Goal))
     tick = itertools.count()
-    State = tuple  # (node, k, back)
-    first: State = (start, 0, None)
-    best: dict[State, tuple[int, int]] = {first: (0, 0)}
-    parent: dict[State, tuple[Optional[State], tuple[Edge, ...], str]] = {first: (None, (), "")}
-    heap = [(0, 0, next(tick), first)]
-    finals: dict[str, tuple[int, int, State]] = {}
+    first = (start, 0, None)  # (node, index of the next step, back)
+    best: dict[tuple, tuple[int, int]] = {first: (0, 0)}
+    parent: dict[tuple, tuple] = {first: (None, (), "")}
+    heap = [(0, 0, 0, first)]
+    finals: dict[str, tuple[int, int, tuple]] = {}
     limit: Optional[int] = None
     seg_cache: dict[tuple, list[Segment]] = {}
+    push = heapq.heappush
     while heap:
         pen, length, _, state = heapq.heappop(heap)
         if best.get(state) != (pen, length):
@@ -446,36 +462,36 @@ def ground(route: Route, graph: Union[nx.DiGraph, GraphIndex], start: str) -> Gr
                 if limit is None:
                     limit = pen
             continue
-
-        def push(nxt: State, p: int, edges: tuple[Edge, ...], how: str) -> None:
-            cost = (pen + p, length + len(edges))
-            if nxt not in best or cost < best[nxt]:
-                best[nxt] = cost
-                parent[nxt] = (state, edges, how)
-                heapq.heappush(heap, (cost[0], cost[1], next(tick), nxt))
-
+        moves: list[tuple[tuple, int, tuple[Edge, ...], str]] = []
         if k < n:
             key = (k, node, back)
             if key not in seg_cache:
                 seg_cache[key] = segments(steps[k], gi, node, back, start)
             for s in seg_cache[key]:
-                push((s.end, k + 1, s.back), s.penalty, s.edges, s.note or ("followed" if not s.penalty else "loosely"))
-            push((node, k + 1, back), SKIP, (), "skipped")
+                moves.append(((s.end, k + 1, s.back), s.penalty, s.edges,
+                              s.note or ("followed" if not s.penalty else "loosely")))
+            if relax:
+                moves.append(((node, k + 1, back), SKIP, (), "skipped"))
         elif not gi.is_place(node) and node != start and ends_in_corridor:
-            push((node, k, STOP), END_IN_CORRIDOR, (), "stop here")
-        for b, v in gi.out[node].items():
-            if v != start:
-                nb = node if b in ("ool", "oor") else b if b in TURNS else None
-                push((v, k, nb), FREE, ((node, b, v),), "unasked")
+            moves.append(((node, k, STOP), END_IN_CORRIDOR, (), "stop here"))
+        if relax:
+            for b, v in gi.out[node].items():
+                if v != start:
+                    nb = node if b in ("ool", "oor") else b if b in TURNS else None
+                    moves.append(((v, k, nb), FREE, ((node, b, v),), "unasked"))
+        for nxt, p, edges, how in moves:
+            cost = (pen + p, length + len(edges))
+            old = best.get(nxt)
+            if old is None or cost < old:
+                best[nxt] = cost
+                parent[nxt] = (state, edges, how)
+                push(heap, (cost[0], cost[1], next(tick), nxt))
     if not finals:
-        return Grounding([], None, SKIP * max(n, 1), [(0, start)], [], False, [],
-                         [{"error": f"no walk from {start} reaches a place"}])
-    ranked = sorted(finals.items(), key=lambda kv: kv[1][:2])
-    goal, (pen, length, state) = ranked[0]
-    ties = [g for g, (p, _, _) in ranked[1:] if p == pen]
-    edges, trace, skipped = _unwind(parent, state, steps)
-    unasked = [tuple(t["unasked"]) for t in trace if "unasked" in t]
-    return Grounding(edges, goal, pen, skipped, unasked, bool(ties), ties, trace)
+        return None
+    ranked = sorted(finals.values(), key=lambda f: f[:2])
+    top = ranked[0]
+    ties = [f[2][0] for f in ranked[1:] if f[0] == top[0]]
+    return parent, top, ties
 
 
 def _unwind(parent, state, steps) -> tuple[list[Edge], list[dict], list[tuple[int, str]]]:
