@@ -260,16 +260,21 @@ def _drop_start(parts: list[Part]) -> list[Part]:
 def _split(parts: list[Part]) -> list[list[Part]]:
     """Cut a clause where a new verb follows content: 'take left out of office 3' -> [take left] [out of office 3]."""
     groups: list[list[Part]] = [[]]
+    has_verb = has_content = False
     for part in parts:
         cur = groups[-1]
         if (part.tag == "verb" and part.value not in _BINDING_VERBS
-                and any(p.tag != "verb" for p in cur)
-                and any(p.tag == "verb" for p in cur)  # "at the end of the hall take a right": one step
-                and not (part.value == "enter" and _turn_only(cur))
-                and not (part.value == "cross" and _turn_only(cur))):  # "turn right as you cross the hall"
+                and has_content
+                and has_verb  # "at the end of the hall take a right": one step
+                and not (part.value in ("enter", "cross") and _turn_only(cur))):  # "turn right into office 6"
             groups.append([part])
+            has_verb, has_content = True, False
         else:
             cur.append(part)
+            if part.tag == "verb":
+                has_verb = True
+            else:
+                has_content = True
     return [g for g in groups if g]
 
 
@@ -328,13 +333,14 @@ class _Features:
         self.through: Optional[str] = None
         self.ordinal: object = None  # of a junction ("the second corner")
         self.doors_passed: Optional[int] = None
-        self.immediate = any(p.tag == "immediate" for p in group)
+        tags = {p.tag for p in group}
+        self.immediate = "immediate" in tags
         self.after_where: Optional[str] = None
         # "across the hallway" (the door facing you), not "the opposite corridor"
-        self.across_word = any(p.tag == "side" and p.value == "across" and "cross" in text[p.start:p.end].lower()
-                               for p in group)
-        self.again = any(p.tag == "again" or (p.tag in ("ord", "nth_side", "door", "corridor")
-                                              and _ordinal_of(p) == "another") for p in group)
+        self.across_word = "side" in tags and any(
+            p.tag == "side" and p.value == "across" and "cross" in text[p.start:p.end].lower() for p in group)
+        self.again = "again" in tags or any(
+            p.tag in ("ord", "nth_side", "door", "corridor") and _ordinal_of(p) == "another" for p in group)
         landmark = False  # after "past the sofa", "on your left" and "the door" describe the sofa
         side_landmark = False  # after "until you see the clock", "on your left" is the clock's
         bound = False  # after "until"/"reach", a location is where the walk stops
@@ -373,7 +379,7 @@ class _Features:
                 continue  # "through the photo and bike", "through the large room": landmarks
             self._take(i, obj, rel, landmark, side_landmark, bound)
         self.ends_in_landmark = landmark
-        self.junction_named = any(p.tag == "junction" for p in group) or self.at == "junction"
+        self.junction_named = "junction" in tags or self.at == "junction"
 
     def _take(self, i: int, obj: Part, rel: Optional[str], landmark: bool, side_landmark: bool,
               bound: bool) -> None:
