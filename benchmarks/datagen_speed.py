@@ -5,12 +5,16 @@ bytes per frame on disk, and what a dataset of ``--target`` frames per behavior 
                                        [--target 30000] [--seed 0]
 
 Each worker count generates the same dataset from scratch into a temporary folder (wall time includes
-starting the worker processes).  Per-behavior figures come from the 1-worker run (one shard per
-behavior, timed in this process).
+starting the worker processes).  CPU seconds (this process and its workers) are printed too: on a
+shared machine wall-clock rates drop with other people's load (the load average is printed), CPU time
+per frame much less.  Per-behavior figures come from the 1-worker run (one shard per behavior, timed
+in this process).
 """
 from __future__ import annotations
 
 import argparse
+import os
+import resource
 import sys
 import tempfile
 import time
@@ -22,19 +26,25 @@ from agent.vocabulary import BEHAVIORS  # noqa: E402
 from sim.datagen import DatagenConfig, generate_dataset  # noqa: E402
 
 
-def run(cfg: DatagenConfig, workers: int) -> tuple[dict, float, dict[str, float]]:
-    """Manifest, wall seconds and (for 1 worker) seconds per behavior."""
+def _cpu() -> float:
+    """CPU seconds of this process and its finished children (pool workers, once joined)."""
+    s, c = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return s.ru_utime + s.ru_stime + c.ru_utime + c.ru_stime
+
+
+def run(cfg: DatagenConfig, workers: int) -> tuple[dict, float, float, dict[str, float]]:
+    """Manifest, wall seconds, CPU seconds and (for 1 worker) CPU seconds per behavior."""
     marks: list[tuple[str, float]] = []
     with tempfile.TemporaryDirectory() as tmp:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), _cpu()
         m = generate_dataset(cfg, tmp, workers=workers, progress=False,
-                             on_shard=lambda meta: marks.append((meta["behavior"], time.perf_counter())))
-        wall = time.perf_counter() - t0
-    per, last = {}, t0
+                             on_shard=lambda meta: marks.append((meta["behavior"], _cpu())))
+        wall, cpu = time.perf_counter() - t0, _cpu() - c0
+    per, last = {}, c0
     for b, t in marks:
         per[b] = per.get(b, 0.0) + t - last
         last = t
-    return m, wall, per
+    return m, wall, cpu, per
 
 
 def main() -> int:
@@ -56,18 +66,20 @@ def main() -> int:
     per_b: dict[str, float] = {}
     m1 = None
     for k in sorted(set(a.workers)):
-        m, wall, per = run(cfg, k)
+        load = os.getloadavg()[0]
+        m, wall, cpu, per = run(cfg, k)
         fps = m["frames"] / wall
         if k == 1:
             base, per_b, m1 = fps, per, m
         scale = f"  scaling x{fps / base:.2f} vs 1 worker" if base and k > 1 else ""
         print(f"workers={k}: {m['frames']} frames in {wall:.1f} s = {fps:.1f} frames/s, "
-              f"{fps / k:.1f} frames/s per worker{scale}")
+              f"{fps / k:.1f} frames/s per worker{scale}; {m['frames'] / cpu:.1f} frames per CPU-second "
+              f"(load average {load:.1f} on {os.cpu_count()} cores before the run)")
     if m1 is None:
         return 0
     print(f"\ndisk: {m1['bytes'] / m1['frames'] / 1e3:.1f} kB/frame "
           f"({m1['rgb_frames'] / m1['frames']:.0%} of frames also in RGB)")
-    print(f"\n{'behavior':<9}{'frames/ep':>10}{'frames/s':>10}{'h for target':>14}   (1 worker, target {a.target} frames)")
+    print(f"\n{'behavior':<9}{'frames/ep':>10}{'frames/cpu-s':>13}{'cpu-h for target':>17}   (target {a.target} frames)")
     total = 0.0
     for b in behaviors:
         fr, eps = m1["behaviors"][b], m1["behavior_episodes"][b]
@@ -77,8 +89,9 @@ def main() -> int:
         rate = fr / per_b[b]
         hours = a.target / rate / 3600
         total += hours
-        print(f"{b:<9}{fr / max(eps, 1):>10.0f}{rate:>10.1f}{hours:>14.2f}")
-    print(f"all: {total:.1f} h on 1 worker; {a.target * len(behaviors) * m1['bytes'] / m1['frames'] / 1e9:.1f} GB")
+        print(f"{b:<9}{fr / max(eps, 1):>10.0f}{rate:>13.1f}{hours:>17.2f}")
+    print(f"all: {total:.1f} CPU-hours (wall: divide by the workers' scaling above); "
+          f"{a.target * len(behaviors) * m1['bytes'] / m1['frames'] / 1e9:.1f} GB on disk")
     return 0
 
 

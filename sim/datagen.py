@@ -386,12 +386,18 @@ def _arrays(f: _Frames) -> dict[str, np.ndarray]:
 
 def _sums(a: dict[str, np.ndarray]) -> dict[str, Any]:
     """Exact (integer) pixel sums and float command sums: combined into dataset mean/std by
-    :func:`combine_stats` without reading the images again."""
+    :func:`combine_stats` without reading the images again.  Pixel sums go through histograms (exact,
+    and much cheaper than squaring every pixel in int64)."""
+    v = np.arange(256, dtype=np.int64)
+
+    def moments(pixels: np.ndarray) -> tuple[int, int]:
+        h = np.bincount(pixels.ravel(), minlength=256).astype(np.int64)
+        return int(h @ v), int(h @ (v * v))
+
     g, rgb, cmd = a["gray"], a["rgb"], a["cmd"].astype(np.float64)
-    g64 = g.astype(np.int64)
-    r64 = rgb.reshape(-1, 3).astype(np.int64)
-    return {"gray": [int(g64.sum()), int((g64 * g64).sum()), int(g.size)],
-            "rgb": [r64.sum(0).tolist(), (r64 * r64).sum(0).tolist(), int(len(r64))],
+    ch = [moments(rgb[..., i]) for i in range(3)]
+    return {"gray": [*moments(g), int(g.size)],
+            "rgb": [[c[0] for c in ch], [c[1] for c in ch], int(rgb.size // 3)],
             "cmd": [cmd.sum(0).tolist(), (cmd * cmd).sum(0).tolist(), int(len(cmd))]}
 
 
@@ -569,7 +575,7 @@ def _run_ray(params, todo: list[ShardTask], workers: int, address: str):
         import ray
     except ImportError:
         raise BehavenavError("--ray needs Ray: pip install ray") from None
-    repo = str(Path(__file__).resolve().parents[1])
+    repo = os.pathsep.join(filter(None, [str(Path(__file__).resolve().parents[1]), os.environ.get("PYTHONPATH")]))
     local = address == "local"
     started = not ray.is_initialized()
     if started:
