@@ -1,0 +1,242 @@
+"""``behavenav eval behaviors``: the paper's Table 2 (navigational part), closed loop on unseen buildings.
+
+    behavenav eval behaviors --trials 100 --seed 0 --json /tmp/bn-train/behaviors.json
+    behavenav eval behaviors --behavior oo cf --trials 20 --weights /tmp/bn-train/run1
+
+Each trial: an **eval** building (``sim.splits``, never a training building), an episode from
+:func:`sim.episodes.sample_episode` (``oo``/``oio`` start anywhere in the office with any heading), the
+learned behavior driving the PyBullet World from its camera images alone, and the episode's semantic
+:func:`sim.episodes.success` predicate checked after every step (standing in for the perception cue that
+ends a behavior in the executor) until it holds or the step limit runs out.  The limit is
+``STEP_BASE + STEP_FACTOR`` times the steps a straight drive from start to goal takes at full speed.
+
+A name given to ``--behavior`` may be a family (``oo``: trials alternate ``ool``/``oor``) or a single
+behavior (``oor``).  ``--json`` writes ``{"behaviors": {"cf": {"trials": 100, "success": 99, ...}, ...},
+"trials": [...]}``.  Trials are a function of ``--seed`` and the trial index only, so results do not
+depend on ``--workers``.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import multiprocessing as mp
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agent.errors import BehavenavError
+from agent.vocabulary import BEHAVIORS, FAMILY_OF
+
+FAMILIES: tuple[str, ...] = ("cf", "io", "oo", "ch", "cc", "oio")
+#: Table 2 of the paper (oo: random starts; 96% with the start restricted to face the door)
+PAPER = {"cf": "100", "io": "100", "oo": "67 (oo-b 96)", "ch": "100", "cc": "100", "oio": "-"}
+STEP_BASE = 100
+STEP_FACTOR = 3.0
+BUILDINGS = 20      # eval buildings used (trials cycle over those that have the behavior)
+OFFICES = 16
+
+
+def register(subparsers) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "behaviors", help="closed-loop success of the navigational behaviors on eval buildings (Table 2)",
+        description="Run each learned navigational behavior closed loop in PyBullet on evaluation "
+                    "buildings from sampled episode starts and count the trials that end in success.")
+    p.add_argument("--trials", type=int, default=100, metavar="N", help="trials per behavior (default 100)")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the trials (default 0)")
+    p.add_argument("--behavior", nargs="+", default=None, metavar="NAME",
+                   help=f"families ({' '.join(FAMILIES)}) or behaviors ({' '.join(BEHAVIORS)}); default: all families")
+    p.add_argument("--weights", default=None, metavar="DIR", help="folder of <family>.pt (default: shipped weights)")
+    p.add_argument("--json", default=None, metavar="PATH", help="write the results as JSON here")
+    p.add_argument("--workers", type=int, default=1, metavar="K", help="worker processes (default 1)")
+    p.add_argument("--buildings", type=int, default=BUILDINGS, metavar="B",
+                   help=f"eval buildings to cycle over (default {BUILDINGS})")
+    p.add_argument("--offices", type=int, default=OFFICES, metavar="K", help=f"offices per building (default {OFFICES})")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+    return p
+
+
+def _names(given: list[str] | None) -> list[str]:
+    names = list(given) if given else list(FAMILIES)
+    for n in names:
+        if n not in FAMILIES and n not in BEHAVIORS:
+            raise BehavenavError(f"unknown behavior {n!r}; accepted: families {' '.join(FAMILIES)} "
+                                 f"or behaviors {' '.join(BEHAVIORS)}")
+    if len(set(names)) != len(names):
+        raise BehavenavError(f"behavior listed twice: {' '.join(names)}")
+    return names
+
+
+def _members(name: str) -> list[str]:
+    """The behaviors a name stands for: a family's members, or the behavior itself."""
+    return [b for b in BEHAVIORS if FAMILY_OF[b] == name] if name in FAMILIES else [name]
+
+
+_PLANS: dict[tuple[int, int], Any] = {}
+
+
+def _plan(seed: int, offices: int):
+    from agent.ground_truth import behavioral_graph
+    from sim.floorplan import generate
+    key = (seed, offices)
+    if key not in _PLANS:
+        plan = generate(seed, offices)
+        _PLANS[key] = (plan, behavioral_graph(plan), {b for _, _, b in behavioral_graph(plan).edges(data="behavior")})
+    return _PLANS[key]
+
+
+def trial_jobs(names: list[str], trials: int, seed: int, buildings: int, offices: int) -> list[dict]:
+    """Every trial as a plain dict (key, behavior, building seed, episode seed), in a fixed order."""
+    from sim.splits import building_seed
+    jobs = []
+    for name in names:
+        members = _members(name)
+        for i in range(trials):
+            b = members[i % len(members)]
+            for k in range(buildings):
+                bseed = building_seed("eval", (i + k) % buildings)
+                if b in _plan(bseed, offices)[2]:
+                    break
+            else:
+                raise BehavenavError(f"none of the {buildings} eval buildings of {offices} offices has a "
+                                     f"{b!r} edge; use more --buildings")
+            ss = np.random.SeedSequence([seed, BEHAVIORS.index(b), i])
+            jobs.append({"key": name, "behavior": b, "index": i, "building": bseed,
+                         "episode_seed": int(ss.generate_state(1)[0] & 0x7FFFFFFF), "offices": offices})
+    return jobs
+
+
+_WORLD: dict[str, Any] = {}
+
+
+def _world(building: int, offices: int):
+    from sim.world import World
+    key = (building, offices)
+    if _WORLD.get("key") != key:
+        if "world" in _WORLD:
+            _WORLD["world"].close()
+        plan, graph, _ = _plan(building, offices)
+        _WORLD.update(key=key, world=World(plan), plan=plan, graph=graph)
+    return _WORLD["plan"], _WORLD["graph"], _WORLD["world"]
+
+
+def run_trial(job: dict, weights: str | None) -> dict:
+    """One closed-loop run; the result dict adds success, steps, collisions and the final pose."""
+    from agent.behaviors import load_behavior
+    from sim.episodes import sample_episode, success
+    from sim.robot import CONTROL_DT, MAX_VX
+    plan, graph, world = _world(job["building"], job["offices"])
+    ep = sample_episode(plan, job["behavior"], job["episode_seed"], graph)
+    beh = load_behavior(job["behavior"], weights)
+    beh.reset()
+    dist = math.hypot(ep.goal[0] - ep.start[0], ep.goal[1] - ep.start[1])
+    limit = int(STEP_BASE + STEP_FACTOR * dist / (MAX_VX * CONTROL_DT))
+    world.reset_robot(*ep.start)
+    ok, collisions, steps = False, 0, 0
+    for steps in range(1, limit + 1):
+        r = world.step(*beh.act(world.camera_gray()))
+        collisions += bool(r.collided)
+        if success(job["behavior"], plan, r.pose, ep.edge, graph):
+            ok = True
+            break
+    return {**job, "edge": list(ep.edge), "start": list(ep.start), "success": ok, "steps": steps,
+            "limit": limit, "collisions": collisions, "final_pose": [round(v, 3) for v in world.pose()]}
+
+
+def _group(args) -> list[dict]:
+    jobs, weights = args
+    import torch
+    torch.set_num_threads(1)
+    return [run_trial(j, weights) for j in jobs]
+
+
+def evaluate(names: list[str], trials: int, seed: int = 0, weights: str | None = None, workers: int = 1,
+             buildings: int = BUILDINGS, offices: int = OFFICES, progress: bool = True) -> dict:
+    """Run all trials; return ``{"behaviors": {name: {trials, success, ...}}, "trials": [...]}``."""
+    from tqdm import tqdm
+    from agent.behaviors import load_net
+    if trials < 1:
+        raise BehavenavError(f"--trials must be >= 1, got {trials}")
+    if workers < 1:
+        raise BehavenavError(f"--workers must be >= 1, got {workers}")
+    for fam in sorted({FAMILY_OF[b] for n in names for b in _members(n)}):
+        load_net(fam, weights)            # a missing or bad weight file fails now, with its name
+    t0 = time.perf_counter()
+    jobs = trial_jobs(names, trials, seed, buildings, offices)
+    groups: dict[int, list[dict]] = {}
+    for j in jobs:                          # one group per building: one World build each
+        groups.setdefault(j["building"], []).append(j)
+    chunks = []
+    for g in groups.values():               # split big groups so that workers share the load
+        step = max(1, math.ceil(len(g) / max(1, workers * 2))) if workers > 1 else len(g)
+        chunks += [g[k:k + step] for k in range(0, len(g), step)]
+    results: list[dict] = []
+    bar = tqdm(total=len(jobs), desc="eval behaviors", unit="trial", disable=not progress, file=sys.stderr,
+               dynamic_ncols=True)
+    try:
+        if workers == 1:
+            import torch
+            threads = torch.get_num_threads()
+            torch.set_num_threads(1)
+            try:
+                for c in chunks:
+                    for j in c:
+                        results.append(run_trial(j, weights))
+                        bar.update(1)
+            finally:
+                torch.set_num_threads(threads)
+        else:
+            with mp.get_context("spawn").Pool(workers) as pool:
+                for res in pool.imap_unordered(_group, [(c, weights) for c in chunks]):
+                    results += res
+                    bar.update(len(res))
+    finally:
+        bar.close()
+        if "world" in _WORLD:
+            _WORLD.pop("world").close()
+            _WORLD.clear()
+    order = {(j["key"], j["index"]): k for k, j in enumerate(jobs)}
+    results.sort(key=lambda r: order[(r["key"], r["index"])])
+    table = {}
+    for name in names:
+        rs = [r for r in results if r["key"] == name]
+        table[name] = {"trials": len(rs), "success": sum(r["success"] for r in rs),
+                       "collision_trials": sum(r["collisions"] > 0 for r in rs),
+                       "mean_steps": round(float(np.mean([r["steps"] for r in rs])), 1),
+                       "per_behavior": {b: {"trials": sum(r["behavior"] == b for r in rs),
+                                            "success": sum(r["success"] for r in rs if r["behavior"] == b)}
+                                        for b in _members(name)}}
+    return {"behaviors": table, "seed": seed, "weights": weights or "shipped", "split": "eval",
+            "buildings": buildings, "offices": offices, "step_limit": f"{STEP_BASE} + {STEP_FACTOR} x straight-line steps",
+            "seconds": round(time.perf_counter() - t0, 1), "trials": results}
+
+
+def format_table(res: dict) -> str:
+    rows = [("behavior", "trials", "success", "%", "paper %")]
+    for name, r in res["behaviors"].items():
+        pct = 100.0 * r["success"] / max(r["trials"], 1)
+        rows.append((name, str(r["trials"]), str(r["success"]), f"{pct:.0f}", PAPER.get(name, "-")))
+    w = [max(len(r[i]) for r in rows) for i in range(5)]
+    lines = ["  ".join(c.ljust(w[i]) if i == 0 else c.rjust(w[i]) for i, c in enumerate(r)) for r in rows]
+    lines.insert(1, "-" * len(lines[0]))
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    names = _names(args.behavior)
+    res = evaluate(names, args.trials, args.seed, args.weights, args.workers, args.buildings, args.offices,
+                   progress=not args.quiet)
+    print(format_table(res))
+    print(f"({res['seconds']} s; eval buildings, seed {args.seed}, weights {res['weights']})")
+    if args.json:
+        path = Path(args.json)
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(json.dumps(res, indent=1) + "\n")
+        except OSError as exc:
+            raise BehavenavError(f"cannot write --json {path}: {exc.strerror or exc}") from None
+    return 0

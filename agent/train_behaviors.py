@@ -1,0 +1,263 @@
+"""Training of the navigational behaviors by supervised imitation of the expert (paper §III-B, §IV-A).
+
+    behavenav train --model oo --data /tmp/bn-data/nav --out /tmp/bn-train [--epochs E] [--seed S]
+
+``--data`` is a ``behavenav datagen`` dataset folder, or a folder whose sub-folders are such datasets
+(e.g. one per family); every shard of the family's behaviors found there is used.
+
+* **Validation on held-out buildings**: every ``VAL_EVERY``-th building (by seed, of those the family's
+  shards were recorded in) is kept out of training; the validation loss picks the epoch whose weights
+  are kept (early stopping), and its per-command RMSE goes into the report and the weight file's meta.
+* **Frame stacks** (short-term memory, see ``agent.models``): a frame's stack holds the *expert* frames
+  of the same episode ``stride, 2*stride, ...`` steps earlier (jitter and recovery views share the
+  expert's past), padded with the episode's first frame -- what :class:`agent.models.FrameStack` builds
+  at run time.
+* Images are normalised by the mean/std of the training frames (stored in the net).  Adam, batches of
+  256, batch norm after every convolution but the last, as in the paper; the learning rate starts at
+  1e-3 (not the paper's 1e-4: with the few epochs a CPU affords, 1e-4 had not converged) and decays
+  on a cosine schedule.
+* Deterministic: ``torch.manual_seed(seed)`` for the initial weights, a seeded permutation for the batch
+  order, ``torch.use_deterministic_algorithms``; same data, seed and thread count, same weights.
+
+Writes ``OUT/<family>.pt`` (agent.weights format), ``OUT/<family>-loss.png`` and ``OUT/<family>-report.json``.
+"""
+from __future__ import annotations
+
+import json
+import math
+import shlex
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agent.errors import BehavenavError
+from agent.vocabulary import BEHAVIORS, FAMILY_OF
+
+#: families, in the paper's order (plus oio); ``behavenav train --model NAME`` accepts these
+MODELS: tuple[str, ...] = ("cf", "io", "oo", "ch", "cc", "oio")
+
+#: per family: frame stack (memory) and default epochs.  oo and oio start anywhere in an office.
+CONFIG: dict[str, dict[str, int]] = {
+    "cf": {"frames": 1, "stride": 1, "epochs": 12},
+    "io": {"frames": 1, "stride": 1, "epochs": 12},
+    "oo": {"frames": 4, "stride": 3, "epochs": 12},
+    "ch": {"frames": 1, "stride": 1, "epochs": 12},
+    "cc": {"frames": 1, "stride": 1, "epochs": 12},
+    "oio": {"frames": 4, "stride": 3, "epochs": 12},
+}
+WIDTH = 16          # first conv's channels (see agent.models.NavNet); inference ~1 ms on one core
+BATCH = 256
+LR = 1e-3
+VAL_EVERY = 6       # every 6th building of a family's data is a validation building
+FIELDS = ("gray", "cmd", "subgoal", "kind", "building", "episode", "step")
+
+
+def behaviors_of(family: str) -> list[str]:
+    return [b for b in BEHAVIORS if FAMILY_OF[b] == family]
+
+
+def datasets(data: str | Path) -> list[Path]:
+    """``data`` itself if it is a dataset folder, else its sub-folders that are (sorted)."""
+    data = Path(data)
+    if (data / "manifest.json").is_file():
+        return [data]
+    if not data.is_dir():
+        raise BehavenavError(f"--data {data} does not exist")
+    found = sorted(p for p in data.iterdir() if (p / "manifest.json").is_file())
+    if not found:
+        raise BehavenavError(f"--data {data} is not a datagen dataset (no manifest.json) and holds none")
+    return found
+
+
+def load_family(data: str | Path, family: str, frames: int, stride: int,
+                max_shards: int | None = None) -> dict[str, np.ndarray]:
+    """All frames of ``family`` under ``data``: pooled images ``x`` (N, 60, 80) uint16 (2x2 sums),
+    ``cmd``, ``subgoal``, ``building``, ``kind``, ``episode``, ``step`` and ``stack`` (N, frames): row
+    indices into ``x`` of each frame's stack (itself first)."""
+    from agent.models import pool_sum_u16
+    from sim.dataset import load_shard, shard_paths
+    parts, base = [], 0
+    for folder in datasets(data):
+        paths = shard_paths(folder, behaviors_of(family))
+        for path in paths[:max_shards] if max_shards else paths:
+            s = load_shard(path, FIELDS)
+            n = len(s["kind"])
+            if n == 0:
+                continue
+            stack = np.empty((n, frames), np.int64)
+            stack[:, 0] = np.arange(n)
+            expert = np.flatnonzero(s["kind"] == 0)
+            key = {(int(e), int(t)): int(i) for e, t, i in zip(s["episode"][expert], s["step"][expert], expert)}
+            first = {}
+            for e, t, i in sorted(zip(s["episode"][expert].tolist(), s["step"][expert].tolist(), expert.tolist())):
+                first.setdefault(e, i)
+            for j in range(1, frames):
+                for r in range(n):
+                    e, t = int(s["episode"][r]), int(s["step"][r])
+                    stack[r, j] = key.get((e, max(t - j * stride, 0)), first[e])
+            parts.append({"x": pool_sum_u16(s["gray"]), "cmd": s["cmd"].astype(np.float32),
+                          "subgoal": s["subgoal"].astype(np.float32), "building": s["building"],
+                          "kind": s["kind"], "episode": s["episode"] + 0, "step": s["step"],
+                          "stack": stack + base})
+            base += n
+    if not parts:
+        raise BehavenavError(f"no {family!r} frames ({' '.join(behaviors_of(family))}) in --data {data}")
+    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+
+
+def split_buildings(building: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Boolean masks (train, val) over frames: every VAL_EVERY-th building (sorted seeds, starting with
+    the second) is validation; with a single building there is no validation."""
+    seeds = np.unique(building)
+    val_seeds = seeds[1::VAL_EVERY] if len(seeds) > 1 else seeds[:0]
+    val = np.isin(building, val_seeds)
+    return ~val, val
+
+
+def _batch(d: dict, idx: np.ndarray, scale: np.ndarray):
+    import torch
+    x = torch.from_numpy(d["x"][d["stack"][idx]].astype(np.float32)) / 4.0     # (B, frames, 60, 80)
+    return x, torch.from_numpy(d["subgoal"][idx]), torch.from_numpy(d["cmd"][idx] / scale)
+
+
+def evaluate(net, d: dict, idx: np.ndarray, batch: int = 1024) -> dict[str, float]:
+    """Loss (MSE in scaled units) and RMSE per command (m/s, m/s, rad/s) of ``net`` on frames ``idx``."""
+    import torch
+    from agent.models import SCALE
+    net.eval()
+    se = np.zeros(3)
+    with torch.inference_mode():
+        for k in range(0, len(idx), batch):
+            x, g, y = _batch(d, idx[k:k + batch], SCALE)
+            se += ((net(x, g) - y) ** 2).sum(0).double().numpy()
+    n = max(len(idx), 1)
+    mse = se / n
+    rmse = np.sqrt(mse) * SCALE
+    return {"loss": float(mse.mean()), "rmse_vx": float(rmse[0]), "rmse_vy": float(rmse[1]),
+            "rmse_omega": float(rmse[2]), "frames": int(len(idx))}
+
+
+def loss_plot(path: Path, title: str, train: list[float], val: list[float], best: int | None) -> Path:
+    """Train and validation loss per epoch (log scale) as a PNG, drawn with Pillow."""
+    from PIL import Image, ImageDraw
+    W, H, L, R, T, B = 640, 400, 70, 20, 40, 50
+    img = Image.new("RGB", (W, H), "white")
+    d = ImageDraw.Draw(img)
+    vals = [v for v in train + val if v > 0 and math.isfinite(v)] or [1.0]
+    lo, hi = math.log10(min(vals)), math.log10(max(vals))
+    if hi - lo < 1e-6:
+        lo, hi = lo - 0.5, hi + 0.5
+    n = max(len(train), len(val), 2)
+    X = lambda i: L + (W - L - R) * i / (n - 1)
+    Y = lambda v: T + (H - T - B) * (hi - math.log10(max(v, 1e-12))) / (hi - lo)
+    d.rectangle([L, T, W - R, H - B], outline="black")
+    for k in range(5):
+        v = 10 ** (lo + (hi - lo) * k / 4)
+        d.line([L - 4, Y(v), L, Y(v)], fill="black")
+        d.text((4, Y(v) - 6), f"{v:.2e}", fill="black")
+    for i in range(n):
+        d.text((X(i) - 4, H - B + 6), str(i + 1), fill="black")
+    for series, colour in ((train, (30, 90, 200)), (val, (220, 80, 30))):
+        pts = [(X(i), Y(v)) for i, v in enumerate(series)]
+        if len(pts) > 1:
+            d.line(pts, fill=colour, width=2)
+        for x, y in pts:
+            d.ellipse([x - 3, y - 3, x + 3, y + 3], fill=colour)
+    if best is not None and best < len(val):
+        d.ellipse([X(best) - 6, Y(val[best]) - 6, X(best) + 6, Y(val[best]) + 6], outline="black", width=2)
+    d.text((L, 12), f"{title}  (blue: train, orange: validation buildings; o: kept)", fill="black")
+    d.text((W // 2 - 20, H - 20), "epoch", fill="black")
+    img.save(path)
+    return path
+
+
+def train(model: str, data: str | Path, out: str | Path, epochs: int | None = None, seed: int = 0, *,
+          width: int = WIDTH, frames: int | None = None, stride: int | None = None, batch: int = BATCH,
+          lr: float = LR, max_shards: int | None = None, progress: bool = True) -> dict[str, Any]:
+    """Train family ``model`` on ``data``; write weights, loss plot and report to ``out``; return the report."""
+    import torch
+    from tqdm import tqdm
+    from agent.models import SCALE, NavNet
+    from agent.weights import save_weights
+    if model not in MODELS:
+        raise BehavenavError(f"unknown navigational behavior model {model!r}; accepted: {' '.join(MODELS)}")
+    t0 = time.perf_counter()
+    cfg = CONFIG[model]
+    frames = cfg["frames"] if frames is None else frames
+    stride = cfg["stride"] if stride is None else stride
+    epochs = cfg["epochs"] if epochs is None else int(epochs)
+    if epochs < 1:
+        raise BehavenavError(f"epochs must be >= 1, got {epochs}")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    d = load_family(data, model, frames, stride, max_shards)
+    tr_mask, va_mask = split_buildings(d["building"])
+    tr, va = np.flatnonzero(tr_mask), np.flatnonzero(va_mask)
+    load_s = time.perf_counter() - t0
+
+    torch.manual_seed(seed)
+    torch.use_deterministic_algorithms(True)
+    net = NavNet(frames, stride, width)
+    px = d["x"][np.unique(d["stack"][tr])].astype(np.float64) / 4.0
+    mean, std = float(px.mean()), float(px.std())
+    del px
+    net.set_normalisation(mean, std)
+    steps_per_epoch = max(1, math.ceil(len(tr) / batch))
+    opt = torch.optim.Adam(net.parameters(), lr=lr)
+    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=epochs * steps_per_epoch, eta_min=lr * 0.02)
+    rng = np.random.default_rng(seed)
+    hist_train, hist_val, val_reports = [], [], []
+    best, best_state, best_epoch = math.inf, None, 0
+    bar = tqdm(total=epochs * steps_per_epoch, desc=f"train {model}", unit="batch", disable=not progress,
+               file=sys.stderr, dynamic_ncols=True)
+    for epoch in range(epochs):
+        net.train()
+        order = tr[rng.permutation(len(tr))]
+        tot, cnt = 0.0, 0
+        for k in range(0, len(order), batch):
+            x, g, y = _batch(d, order[k:k + batch], SCALE)
+            loss = ((net(x, g) - y) ** 2).mean()
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+            sched.step()
+            tot += loss.item() * len(x)
+            cnt += len(x)
+            bar.update(1)
+            bar.set_postfix(epoch=epoch + 1, loss=f"{tot / cnt:.4f}")
+        hist_train.append(tot / max(cnt, 1))
+        rep = evaluate(net, d, va if len(va) else tr)
+        val_reports.append(rep)
+        hist_val.append(rep["loss"])
+        if rep["loss"] < best:
+            best, best_epoch = rep["loss"], epoch
+            best_state = {k: v.detach().clone() for k, v in net.state_dict().items()}
+        bar.set_postfix(epoch=epoch + 1, loss=f"{hist_train[-1]:.4f}", val=f"{rep['loss']:.4f}")
+    bar.close()
+    torch.use_deterministic_algorithms(False)
+    net.load_state_dict(best_state)
+    seconds = time.perf_counter() - t0
+    meta = {
+        "command": "behavenav " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if Path(sys.argv[0]).name == "behavenav"
+        else " ".join(shlex.quote(a) for a in sys.argv),
+        "family": model, "behaviors": behaviors_of(model), "data": [str(p) for p in datasets(data)],
+        "seed": seed, "epochs": epochs, "best_epoch": best_epoch + 1, "batch": batch, "lr": lr,
+        "optimizer": "Adam, cosine decay", "loss": "MSE of (vx/MAX_VX, vy/MAX_VY, omega/MAX_OMEGA)",
+        "image_mean": mean, "image_std": std,
+        "train_frames": int(len(tr)), "val_frames": int(len(va)),
+        "train_buildings": sorted(int(b) for b in np.unique(d["building"][tr])),
+        "val_buildings": sorted(int(b) for b in np.unique(d["building"][va])),
+        "train_loss": hist_train, "val_loss": hist_val, "val": val_reports[best_epoch],
+        "train_seconds": round(seconds, 1), "load_seconds": round(load_s, 1),
+        "threads": torch.get_num_threads(), "torch": str(torch.__version__),
+    }
+    path = save_weights(out / f"{model}.pt", model, net.arch(), net.state_dict(), meta)
+    plot = loss_plot(out / f"{model}-loss.png", f"{model}", hist_train, hist_val, best_epoch)
+    report = {"weights": str(path), "loss_plot": str(plot), "val": val_reports[best_epoch],
+              "best_epoch": best_epoch + 1, "epochs": epochs, "train_frames": int(len(tr)),
+              "val_frames": int(len(va)), "val_buildings": meta["val_buildings"], "seconds": round(seconds, 1)}
+    (out / f"{model}-report.json").write_text(json.dumps(report, indent=1) + "\n")
+    return report
