@@ -159,7 +159,7 @@ def index(graph: Union[nx.DiGraph, GraphIndex]) -> GraphIndex:
 #: How ordinals count doors.  "same": the n-th door on that side (the spec: iol branches passed);
 #: "any": the n-th point with a door on either side, where the n-th has one on that side.  "any"
 #: is kinder to graphs that miss doors nobody walked through (the reconstructed Zang maps).
-COUNT_MODE = "any"
+COUNT_MODE = "same"
 
 
 def _numbered(gi: GraphIndex, chain, side: Optional[str], back: Optional[str], start: str,
