@@ -22,7 +22,6 @@ from sim.datagen import (KINDS, MANIFEST, DatagenConfig, generate_dataset, gray_
 from sim.dataset import load, load_shard, read_manifest, shard_paths
 from sim.episodes import subgoal_one_hot
 from sim.floorplan import generate
-from sim.robot import ROBOT_RADIUS
 from sim.world import World
 
 REPO = Path(__file__).resolve().parents[2]
