@@ -1,0 +1,111 @@
+"""Training of the navigational behaviors: frame stacks from the same episode, building-level validation,
+determinism given a seed, a tiny net that overfits a tiny batch, the weight file, plot and CLI."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from agent.cli import main
+from agent.errors import BehavenavError
+from agent.models import NavNet
+from agent.train_behaviors import CONFIG, MODELS, load_family, split_buildings, train
+from agent.weights import load_weights
+from sim.datagen import DatagenConfig, generate_dataset
+
+# 2 cf episodes in 2 eight-office buildings (one shard each): one train and one validation building
+TINY = DatagenConfig(behaviors=("cf",), episodes=2, seed=5, maps=2, offices=8, shard_episodes=1, rgb=False)
+
+
+@pytest.fixture(scope="module")
+def data(tmp_path_factory):
+    out = tmp_path_factory.mktemp("tiny-cf")
+    generate_dataset(TINY, out, workers=1, progress=False)
+    return out
+
+
+def test_models_cover_every_navigational_family():
+    from agent.vocabulary import FAMILY_OF
+    assert set(MODELS) == set(FAMILY_OF.values()) == set(CONFIG)
+    assert CONFIG["oo"]["frames"] > 1          # oo starts anywhere: it needs memory
+
+
+def test_stacks_hold_earlier_expert_frames_of_the_same_episode(data):
+    d = load_family(data, "cf", frames=3, stride=2)
+    n = len(d["kind"])
+    assert d["x"].shape == (n, 60, 80) and d["stack"].shape == (n, 3)
+    assert np.array_equal(d["stack"][:, 0], np.arange(n))
+    for j in (1, 2):
+        past = d["stack"][:, j]
+        assert (d["kind"][past] == 0).all()                        # expert frames
+        assert (d["episode"][past] == d["episode"]).all()
+        assert (d["building"][past] == d["building"]).all()
+        assert np.array_equal(d["step"][past], np.maximum(d["step"] - 2 * j, 0))   # padded with step 0
+
+
+def test_validation_buildings_are_held_out(data):
+    d = load_family(data, "cf", 1, 1)
+    tr, va = split_buildings(d["building"])
+    assert tr.any() and va.any()
+    assert not set(d["building"][tr]) & set(d["building"][va])
+
+
+def test_training_is_deterministic_given_the_seed(data, tmp_path):
+    kw = dict(width=4, batch=64, progress=False)
+    a = train("cf", data, tmp_path / "a", 1, 3, **kw)
+    b = train("cf", data, tmp_path / "b", 1, 3, **kw)
+    c = train("cf", data, tmp_path / "c", 1, 4, **kw)
+    sa, sb, sc = (load_weights(r["weights"], "cf")["state"] for r in (a, b, c))
+    assert all(torch.equal(sa[k], sb[k]) for k in sa)
+    assert not all(torch.equal(sa[k], sc[k]) for k in sa)
+
+
+def test_report_weight_file_and_loss_plot(data, tmp_path):
+    from PIL import Image
+    r = train("cf", data, tmp_path, 2, 0, width=4, batch=64, progress=False)
+    for k in ("weights", "loss_plot", "val", "seconds", "val_buildings", "best_epoch"):
+        assert k in r
+    assert {"loss", "rmse_vx", "rmse_vy", "rmse_omega"} <= set(r["val"])
+    ck = load_weights(r["weights"], "cf")
+    meta = ck["meta"]
+    assert len(meta["train_loss"]) == len(meta["val_loss"]) == 2
+    assert not set(meta["train_buildings"]) & set(meta["val_buildings"])
+    assert 0 < meta["image_std"] and 0 < meta["image_mean"] < 255
+    net = NavNet.from_arch(ck["arch"])
+    net.load_state_dict(ck["state"])
+    assert float(net.mean) == pytest.approx(meta["image_mean"])
+    with Image.open(r["loss_plot"]) as im:
+        assert im.size[0] > 100
+    assert json.loads((tmp_path / "cf-report.json").read_text())["weights"] == r["weights"]
+
+
+def test_a_tiny_net_overfits_a_tiny_batch():
+    torch.manual_seed(0)
+    net = NavNet(frames=2, stride=1, width=4, hidden=16)
+    x = torch.rand(16, 2, 60, 80) * 255
+    g = torch.eye(3)[torch.arange(16) % 3]
+    y = torch.rand(16, 3) * 2 - 1
+    opt = torch.optim.Adam(net.parameters(), lr=3e-3)
+    losses = []
+    for _ in range(150):
+        loss = ((net(x, g) - y) ** 2).mean()
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        losses.append(loss.item())
+    assert losses[-1] < 0.05 * losses[0]
+
+
+def test_unknown_model_and_missing_data(tmp_path):
+    with pytest.raises(BehavenavError, match="unknown"):
+        train("xx", tmp_path, tmp_path, 1, 0)
+    with pytest.raises(BehavenavError, match="no manifest"):
+        train("cf", tmp_path, tmp_path / "o", 1, 0)
+
+
+def test_train_cli(data, tmp_path, capsys):
+    assert main(["train", "--model", "cf", "--data", str(data), "--out", str(tmp_path), "--epochs", "1"]) == 0
+    line = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("{")][-1]
+    assert json.loads(line)["model"] == "cf" and (tmp_path / "cf.pt").is_file()
