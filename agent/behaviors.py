@@ -34,7 +34,7 @@ def weight_path(family: str, weights: str | Path | None = None) -> Path:
 
 
 def load_net(family: str, weights: str | Path | None = None):
-    """(net in eval mode, checkpoint) of ``family``; BehavenavError naming the file when it is missing,
+    """(inference net, checkpoint) of ``family``; BehavenavError naming the file when it is missing,
     truncated or does not fit."""
     from agent.models import NavNet
     from agent.weights import load_state, load_weights
@@ -52,7 +52,7 @@ def load_net(family: str, weights: str | Path | None = None):
     except (KeyError, TypeError, ValueError) as exc:
         raise BehavenavError(f"weight file {path} has an architecture this code cannot build: {exc}") from None
     load_state(net, ckpt, path)
-    net.eval()
+    net = net.eval().fused()                 # BatchNorm folded into the convolutions: faster, same outputs
     if key is not None:
         _CACHE[key] = (net, ckpt)
     return net, ckpt

@@ -89,6 +89,24 @@ class NavNet(nn.Module):
             raise ValueError(f"not a NavNet architecture: {arch.get('net')!r}")
         return cls(int(arch["frames"]), int(arch["stride"]), int(arch["width"]), int(arch["hidden"]))
 
+    def fused(self) -> "NavNet":
+        """An inference copy (eval mode) with every BatchNorm folded into its convolution: same outputs,
+        less work per frame.  Not for training (its state dict has other keys)."""
+        import copy
+        net = copy.deepcopy(self).eval()
+        with torch.no_grad():
+            for i, bn in enumerate(self.norms):
+                conv = self.convs[i]
+                k = bn.weight / torch.sqrt(bn.running_var + bn.eps)
+                new = nn.Conv2d(conv.in_channels, conv.out_channels, conv.kernel_size, conv.stride,
+                                conv.padding, bias=True)
+                new.weight.copy_(conv.weight * k.view(-1, 1, 1, 1))
+                b = conv.bias if conv.bias is not None else torch.zeros_like(bn.running_mean)
+                new.bias.copy_((b - bn.running_mean) * k + bn.bias)
+                net.convs[i] = new
+            net.norms = nn.ModuleList(nn.Identity() for _ in self.norms)
+        return net.eval()
+
     def set_normalisation(self, mean: float, std: float) -> None:
         self.mean.fill_(float(mean))
         self.std.fill_(max(float(std), 1e-3))

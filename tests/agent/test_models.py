@@ -77,3 +77,15 @@ def test_frame_stack_pads_with_the_first_frame_then_strides_and_resets():
     fs.reset()
     assert len(fs) == 0
     assert [float(f[0, 0]) for f in fs.push(frames[7])] == [7, 7, 7]
+
+
+def test_fused_net_gives_the_same_outputs():
+    net = _net(2, 1, 6, 8)
+    net.train()
+    for _ in range(3):                          # give batch norm some running statistics
+        net(torch.rand(8, 2, IN_H, IN_W) * 255, torch.eye(3)[torch.arange(8) % 3])
+    net.eval()
+    x, g = torch.rand(4, 2, IN_H, IN_W) * 255, torch.eye(3)[[0, 1, 2, 1]]
+    with torch.no_grad():
+        assert torch.allclose(net(x, g), net.fused()(x, g), atol=1e-4)
+    assert not any(isinstance(m, torch.nn.BatchNorm2d) for m in net.fused().modules())
