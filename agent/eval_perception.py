@@ -1,0 +1,128 @@
+"""``behavenav eval perception``: pd and lmpd on evaluation buildings, with landmark designs held out.
+
+For each of ``--buildings`` evaluation buildings (``building_seed('eval', i)``, never used for training)
+its pictures are redrawn from the held-out designs (``design % 5 == 0``; no training building ever
+shows one, see :mod:`agent.train_perception`), and the views of :func:`render_building_views` are
+rendered with ``--seed``:
+
+* **pd**: accuracy and confusion matrix (rows: true place type, columns: predicted) over the place
+  views, the same number in offices, corridors and halls (buildings without a hall give none);
+* **lmpd**: a memory is written from the building's tour views (three per picture, key regions chosen
+  by the network itself, no boxes), then every other view is asked.  Accuracy: views whose most visible
+  picture has at least 100 pixels, answered with that picture's place.  False detection rate: views
+  with no picture pixel at all (place views that show none, and landmark poses re-rendered with every
+  picture hidden) that are answered with any place.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from agent.errors import BehavenavError
+from agent.vocabulary import PLACE_TYPES
+
+
+def evaluate(buildings: int = 10, seed: int = 0, pd_weights=None, lmpd_weights=None, offices: int = 16,
+             place_views: int = 30, landmark_views: int = 4, progress: bool = True) -> dict:
+    """The perception report as a dict (see the module docstring)."""
+    from tqdm import tqdm
+    from agent.perception import LandmarkDetector, PlaceDetector
+    from agent.train_perception import (MIN_LANDMARK_PX, evaluate_lmpd_buildings, pd_confusion,
+                                        perception_building, render_building_views)
+    from sim.splits import building_seed
+    import torch
+    if buildings < 1:
+        raise BehavenavError(f"--buildings must be >= 1, got {buildings}")
+    t0 = time.time()
+    torch.set_num_threads(1)
+    pd, lm = PlaceDetector(pd_weights), LandmarkDetector(lmpd_weights)
+    conf = np.zeros((len(PLACE_TYPES), len(PLACE_TYPES)), int)
+    parts = []
+    for i in tqdm(range(buildings), desc="eval perception", unit="building", disable=not progress):
+        bseed = building_seed("eval", i)
+        plan = perception_building(bseed, "eval", offices)
+        views = render_building_views(plan, seed * 1_000_003 + bseed, place_views, landmark_views)
+        m = views["kind"] == 0
+        if m.any():
+            pred = pd.predict_batch(views["rgb"][m])
+            conf += np.array(pd_confusion(pred, views["place_type"][m].astype(int)))
+        parts.append(evaluate_lmpd_buildings(lm, [views]))
+    n = int(conf.sum())
+    sums = {k: sum(p[k] for p in parts) for k in ("correct", "images", "false_detections", "negatives",
+                                                  "hidden_false", "hidden", "places_written")}
+    by_n: dict[str, list[int]] = {}
+    for p in parts:
+        for k, v in p["views_by_picture_pixels"].items():
+            got = by_n.setdefault(k, [0, 0])
+            got[0] += p["correct_by_picture_pixels"][k]
+            got[1] += v
+    return {
+        "pd": {"accuracy": float(np.trace(conf) / max(1, n)), "confusion": conf.tolist(), "classes": list(PLACE_TYPES),
+               "images": n, "weights": str(pd.path)},
+        "lmpd": {"accuracy": sums["correct"] / max(1, sums["images"]),
+                 "false_detection_rate": sums["false_detections"] / max(1, sums["negatives"]),
+                 "false_detection_rate_hidden_pictures": sums["hidden_false"] / max(1, sums["hidden"]),
+                 "images": sums["images"], "negatives": sums["negatives"], "places_written": sums["places_written"],
+                 "min_picture_pixels": MIN_LANDMARK_PX,
+                 "accuracy_by_picture_pixels": {k: (c / t if t else None) for k, (c, t) in by_n.items()},
+                 "views_by_picture_pixels": {k: t for k, (c, t) in by_n.items()},
+                 "weights": str(lm.path)},
+        "buildings": buildings, "seed": seed, "offices": offices, "designs": "held out (design % 5 == 0)",
+        "seconds": round(time.time() - t0, 1),
+    }
+
+
+def format_report(r: dict) -> str:
+    pd, lm = r["pd"], r["lmpd"]
+    w = max(len(c) for c in PLACE_TYPES)
+    lines = [f"perception on {r['buildings']} evaluation buildings (seed {r['seed']}), landmark designs held out",
+             "",
+             f"pd   accuracy {pd['accuracy']:.4f} on {pd['images']} place views",
+             "     confusion (rows true, columns predicted):",
+             "     " + " " * w + "".join(f"{c:>10}" for c in pd["classes"])]
+    for c, row in zip(pd["classes"], pd["confusion"]):
+        lines.append(f"     {c:<{w}}" + "".join(f"{v:>10}" for v in row))
+    lines += ["",
+              f"lmpd accuracy {lm['accuracy']:.4f} on {lm['images']} views with a picture >= {lm['min_picture_pixels']} px "
+              f"({lm['places_written']} places written)",
+              f"     false detections {lm['false_detection_rate']:.4f} on {lm['negatives']} views without a picture "
+              f"(pictures hidden: {lm['false_detection_rate_hidden_pictures']:.4f})",
+              "     accuracy by picture size: " + ", ".join(
+                  f"{k} {v:.3f} ({lm['views_by_picture_pixels'][k]})" if v is not None else f"{k} - (0)"
+                  for k, v in lm["accuracy_by_picture_pixels"].items()),
+              "", f"({r['seconds']} s)"]
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    report = evaluate(args.buildings, args.seed, args.pd, args.lmpd, args.offices, args.place_views,
+                      args.landmark_views, progress=not args.quiet)
+    print(format_report(report))
+    if args.json:
+        path = Path(args.json)
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(json.dumps(report, indent=1))
+        except OSError as exc:
+            raise BehavenavError(f"cannot write {path}: {exc.strerror or exc}") from None
+    return 0
+
+
+def register(subparsers) -> argparse.ArgumentParser:
+    p = subparsers.add_parser("perception", help="pd and lmpd accuracy on evaluation buildings (designs held out)",
+                              description=__doc__.split("\n\n")[0])
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the rendered views (default 0)")
+    p.add_argument("--buildings", type=int, default=10, metavar="N", help="evaluation buildings (default 10)")
+    p.add_argument("--json", metavar="PATH", help="also write the report as JSON")
+    p.add_argument("--pd", metavar="PATH", help="pd weight file (default: the shipped agent/weights/pd.pt)")
+    p.add_argument("--lmpd", metavar="PATH", help="lmpd weight file (default: the shipped agent/weights/lmpd.pt)")
+    p.add_argument("--offices", type=int, default=16, metavar="K", help="offices per building (default 16)")
+    p.add_argument("--place-views", type=int, default=30, metavar="N", help="place views per place type and building")
+    p.add_argument("--landmark-views", type=int, default=4, metavar="N", help="test views per picture")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+    return p
