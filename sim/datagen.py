@@ -191,14 +191,12 @@ def _episode_seed(cfg: DatagenConfig, behavior: str, episode: int, attempt: int)
 def render(world, pose: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
     """RGB (H, W, 3) and segmentation (H, W) of ONE render from ``pose`` (the robot is moved there).
 
-    World.camera and World.visible_landmarks render once each; the mask is free in the same render,
-    so this halves the cost.  It uses World's private ``_render`` (there is no public call for both);
-    tests check it against ``camera_gray`` and ``visible_landmarks``.
+    World.camera and World.visible_landmarks render once each; :meth:`World.render` gives both from
+    one render, which halves the cost; tests check it against ``camera_gray`` and ``visible_landmarks``.
     """
     if tuple(world.pose()) != tuple(pose):
         world.reset_robot(*pose)
-    rgba, seg = world._render(0)
-    return np.ascontiguousarray(rgba[:, :, :3]), np.asarray(seg, dtype=np.int32).reshape(world.height, world.width)
+    return world.render()
 
 
 def gray_of(rgb: np.ndarray) -> np.ndarray:

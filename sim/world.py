@@ -307,6 +307,13 @@ class World:
                                               physicsClientId=self._client, **LIGHT)
         return np.asarray(rgba, dtype=np.uint8).reshape(self.height, self.width, 4), seg
 
+    def render(self) -> tuple[np.ndarray, np.ndarray]:
+        """RGB (H, W, 3) and segmentation mask (H, W; body id per pixel, -1 for none) of ONE render:
+        what label makers need, at the cost of one frame.  Ground truth: never for the executor."""
+        rgba, seg = self._render(0)
+        return (np.ascontiguousarray(rgba[:, :, :3]),
+                np.asarray(seg, dtype=np.int32).reshape(self.height, self.width))
+
     def camera(self, rgb: bool = True) -> np.ndarray:
         """First-person image: (H, W, 3) uint8 RGB, or (H, W) uint8 gray with ``rgb=False``."""
         img = np.ascontiguousarray(self._render(p.ER_NO_SEGMENTATION_MASK)[0][:, :, :3])
