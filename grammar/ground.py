@@ -46,7 +46,8 @@ IMMEDIATE_OFF = 30  # "immediately" but only after walking on
 WRONG_EXIT = 80  # "exit to the left" when that room's door only leads right
 INTO_ONLY = 20  # "through the hall" read as "into the hall" (the next phrase says which way)
 END_IN_CORRIDOR = 60  # the words stop in a corridor: the walk may stop there too
-EXIT_ACROSS = 30  # "exit the room" with nothing else: the door across is the only place to be
+EXIT_ACROSS = 30
+ANY_SIDE = 10  # an ordinal that fits only when doors on both sides are counted  # "exit the room" with nothing else: the door across is the only place to be
 
 _BENDS = ("ccl", "ccr", "chl", "chr")
 _SIDE_DOOR = {"left": ("iol",), "right": ("ior",), None: ("iol", "ior")}
@@ -119,8 +120,8 @@ class GraphIndex:
                 elif "ccc" in o or "chs" in o:
                     b = "ccc" if "ccc" in o else "chs"
                     legs, cost = legs + 1, cost + PASS
-                elif len(o) >= 1 and len(bends := [x for x in o if x in _BENDS]) == 1 and not any(
-                        x in o for x in ("iol", "ior")):
+                elif len(o) >= 1 and len(bends := [x for x in o if x in _BENDS]) == 1 and (
+                        cur == node or not any(x in o for x in ("iol", "ior"))):
                     b = bends[0]
                     legs, cost = legs + 1, cost + BEND
                 else:
@@ -163,13 +164,14 @@ COUNT_MODE = "same"
 
 
 def _numbered(gi: GraphIndex, chain, side: Optional[str], back: Optional[str], start: str,
-              mode: Optional[str] = None) -> list[tuple[int, str, str, int, int]]:
-    """Doors along a chain on ``side`` (None: either): (position, behavior, place, n, last n).
+              mode: Optional[str] = None) -> list[tuple[int, str, str, "Count"]]:
+    """Doors along a chain on ``side`` (None: either): (position, behavior, place, count).
 
-    ``n`` is the ordinal a person would give the door counting from the chain start; ``last n`` is
-    the ordinal of the last such door before the chain passes its next junction (for "the last
-    door").  Doors at the first position do not count when we just came out of one of them."""
-    mode = mode or COUNT_MODE
+    ``count`` holds the ordinal a person would give the door counting from the chain start, on that
+    side only (the spec) and counting every position with a door on either side (kinder to graphs
+    that miss doors nobody walked through), each with the ordinal of the last such door before the
+    chain passes its next junction (for "the last door").  Doors at the first position do not
+    count when we just came out of one of them."""
     wanted = _SIDE_DOOR[side]
     out = []
     seen_positions = 0
@@ -186,22 +188,43 @@ def _numbered(gi: GraphIndex, chain, side: Optional[str], back: Optional[str], s
             if b not in wanted:
                 continue
             seen_wanted += 1
-            n = seen_positions if (mode == "any" or side is None) else seen_wanted
-            out.append((i, b, t, n, passes))
-            if side is None:
-                seen_wanted -= 0  # both doors of one point share its number
-    lasts: dict[int, int] = {}
-    for _, _, _, n, passes in out:
-        lasts[passes] = max(lasts.get(passes, 0), n)
-    return [(i, b, t, n, lasts[passes]) for i, b, t, n, passes in out]
+            same = seen_positions if side is None else seen_wanted
+            out.append((i, b, t, same, seen_positions, passes))
+    last_same: dict[int, int] = {}
+    last_any: dict[int, int] = {}
+    for _, _, _, same, anyn, passes in out:
+        last_same[passes] = max(last_same.get(passes, 0), same)
+        last_any[passes] = max(last_any.get(passes, 0), anyn)
+    mode = mode or COUNT_MODE
+    return [(i, b, t, Count(anyn if mode == "any" else same, anyn, last_same[passes], last_any[passes]))
+            for i, b, t, same, anyn, passes in out]
 
 
-def _ordinal_penalty(ordinal: Optional[int], n: int, total: int) -> int:
-    """0 for the door the words count to; more the further off ("the fourth" of three: the third)."""
+@dataclass(frozen=True)
+class Count:
+    """Where a door stands in a row of doors: its ordinal on its side and among all door positions,
+    and the ordinals of the last door of the row both ways."""
+
+    same: int
+    any: int
+    last_same: int
+    last_any: int
+
+
+def _ordinal_penalty(ordinal: Optional[int], count: Count) -> int:
+    """0 for the door the words count to; more the further off ("the fourth" of three: the third).
+
+    Counted on the door's side first; counting doors on both sides is a fallback (people sometimes
+    count every door, and the graphs may lack doors on the side named) at ANY_SIDE more."""
     if ordinal is None:
         return 0
-    want = total if ordinal == LAST else ordinal
-    off = abs(n - want)
+    if ordinal == LAST:
+        return min(_off(count.last_same - count.same), _off(count.last_any - count.any) + ANY_SIDE)
+    return min(_off(count.same - ordinal), _off(count.any - ordinal) + ANY_SIDE)
+
+
+def _off(off: int) -> int:
+    off = abs(off)
     return 0 if off == 0 else ORDINAL_OFF + ORDINAL_STEP * (off - 1)
 
 
@@ -252,7 +275,7 @@ def _turn(step: Turn, gi: GraphIndex, node: str, back, start: str) -> list[Segme
         for b in turns:
             if b not in gi.out[x]:
                 continue
-            pen = _ordinal_penalty(step.ordinal, n, len(offers))
+            pen = _ordinal_penalty(step.ordinal, Count(n, n, len(offers), len(offers)))
             if step.ordinal is None:
                 pen += cost
             hall = b.startswith("ch")
@@ -267,9 +290,10 @@ def _turn(step: Turn, gi: GraphIndex, node: str, back, start: str) -> list[Segme
             segs.append(Segment(edges + ((x, b, gi.out[x][b]),), gi.out[x][b], b, pen))
     if step.side in ("left", "right") and step.at != "hall":
         line = gi.chain(node)
-        for i, b, t, n, total in _numbered(gi, line, step.side, back, start):
+        for i, b, t, count in _numbered(gi, line, step.side, back, start):
             x, edges, passes, cost = line[i]
-            pen = DOOR_AS_TURN + _ordinal_penalty(step.ordinal, n, total) + cost
+            n = count.same
+            pen = DOOR_AS_TURN + _ordinal_penalty(step.ordinal, count) + cost
             if step.at in ("junction", "end"):  # "turn right at the intersection" is not a door
                 pen += WHERE_OFF
             if step.ordinal is None:
@@ -355,13 +379,14 @@ def _enter(step: Enter, gi: GraphIndex, node: str, back, start: str) -> list[Seg
     for want, off in ((side, 0), ("left" if side == "right" else "right", SIDE_OFF)):
         if off and (side is None or match is None):
             break
-        for i, b, t, n, total in _numbered(gi, chain, want, back, start):
+        for i, b, t, count in _numbered(gi, chain, want, back, start):
+            n = count.same
             if match is not None and t not in match:
                 continue
             x, edges, passes, cost = chain[i]
             pen = off + cost * pass_pen // PASS + (match[t] if match else 0)
             if step.ordinal is not None:
-                pen += _ordinal_penalty(step.ordinal, n, total)
+                pen += _ordinal_penalty(step.ordinal, count)
             elif match is None:
                 pen += LATER_DOOR * (n - 1)
             segs.append(Segment(edges + ((x, b, t),), t, b, pen))

@@ -52,6 +52,23 @@ def _impossible(found: Grounding, route: Route) -> Optional[str]:
     return None
 
 
+def _to_named(found: Grounding, gi: GraphIndex, start: str, target: str, notes: list) -> Grounding:
+    """The words name one place but the walk that fits them best ends elsewhere (a landmark remark
+    read as a turn, a miscounted door, a door missing from the map): the name wins, and the plan is
+    the shortest way there - people describe short routes."""
+    path = gi.paths_from(start).get(target)
+    if target == start or path is None:
+        return found
+    if found.goal is not None:
+        notes.append(f"the walk that fits the words best ends at {found.goal}, not at the named "
+                     f"{gi.places.display(target)}: took the shortest way there")
+    else:
+        notes.append(f"took the shortest way to the named {gi.places.display(target)}")
+    trace = [{"phrase": "(named destination)", "from": start, "to": target, "how": "shortest way",
+              "plan": [list(e) for e in path]}]
+    return Grounding(list(path), target, found.penalty, [], [], False, [], trace)
+
+
 def translate(text: str, graph: Union[nx.DiGraph, GraphIndex], start: str, *, explain: bool = False) -> dict:
     """English -> ``{"instruction", "plan", "goal", "error", "ambiguous", "notes"}`` (+ ``ir``, ``trace``).
 
@@ -80,8 +97,10 @@ def translate(text: str, graph: Union[nx.DiGraph, GraphIndex], start: str, *, ex
     # "Named" means the words pick out one place ("office 3", "the kitchen" on a map with one
     # kitchen), not a kind of place ("the office") that many doors fit.
     exact = {n for n, pen in gi.places.matches(dest).items() if pen == 0} if dest is not None else set()
-    named = len(exact) == 1 and found.goal in exact
     notes = result["notes"]
+    if len(exact) == 1 and found.goal not in exact:
+        found = _to_named(found, gi, start, next(iter(exact)), notes)
+    named = len(exact) == 1 and found.goal in exact
     not_followed = [f"could not follow {route.steps[k].text!r} from {node}: {_why(route.steps[k], node, gi)}"
                     for k, node in found.skipped]
     if found.goal is None:
