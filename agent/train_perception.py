@@ -17,10 +17,9 @@ image and its segmentation mask, via :func:`sim.datagen.render`), one ``.npz`` p
   from 1.2 to 2.5 m (x2 in halls), within 30 deg of the normal, roughly centred.
 
 **Designs are held out**: a building's pictures are redrawn (deterministically from its seed) from a
-set of designs that depends on its split: training buildings only from ``TRAIN_DESIGNS``, validation
-buildings only from ``VAL_DESIGNS`` (design % 10 == 5) and evaluation buildings only from
-``HELD_OUT_DESIGNS`` (design % 5 == 0), so what the memory recognises at evaluation are pictures that the
-network never saw.  Labels (place type, the most visible landmark, its pixels and box) are ground truth.
+set of designs that depends on its split: training buildings only from ``TRAIN_DESIGNS`` (design % 5 != 0),
+validation and evaluation buildings only from ``HELD_OUT_DESIGNS`` (design % 5 == 0), so what the memory
+recognises at validation and evaluation are pictures that the network never saw.  Labels (place type, the most visible landmark, its pixels and box) are ground truth.
 
 Training: ``pd`` is plain supervised classification (Adam, class-balanced loss, horizontal flips);
 ``lmpd`` is trained *episodically*, the way it is used: each step picks a training building, writes the
@@ -53,8 +52,10 @@ MANIFEST = "manifest.json"
 
 #: design splits (see the module docstring)
 HELD_OUT_DESIGNS: tuple[int, ...] = tuple(d for d in range(LANDMARK_POOL) if d % 5 == 0)
-VAL_DESIGNS: tuple[int, ...] = tuple(d for d in range(LANDMARK_POOL) if d % 10 == 5)
-TRAIN_DESIGNS: tuple[int, ...] = tuple(d for d in range(LANDMARK_POOL) if d % 5 != 0 and d % 10 != 5)
+#: validation buildings (disjoint from evaluation buildings) show held-out designs too: validation
+#: figures are a training curve only (fixed epochs, no early stopping or selection on them)
+VAL_DESIGNS: tuple[int, ...] = HELD_OUT_DESIGNS
+TRAIN_DESIGNS: tuple[int, ...] = tuple(d for d in range(LANDMARK_POOL) if d % 5 != 0)
 DESIGNS_OF_SPLIT = {"train": TRAIN_DESIGNS, "val": VAL_DESIGNS, "eval": HELD_OUT_DESIGNS}
 
 KIND_NAMES = ("place", "landmark", "hidden", "tour")
@@ -624,7 +625,7 @@ def train_lmpd(data, out, epochs: int | None, seed: int, arch: dict | None = Non
     seconds = round(time.time() - t0, 1)
     meta = {"data": str(data), "epochs": epochs, "steps": steps, "seed": seed, "validation": validation,
             "seconds": seconds, "mean": net.norm.mean.flatten().tolist(), "std": net.norm.std.flatten().tolist(),
-            "keys_per_place": keys_per_place, "train_designs": "design % 5 != 0 and design % 10 != 5",
+            "keys_per_place": keys_per_place, "train_designs": "design % 5 != 0",
             "command": f"behavenav train --model lmpd --data {data} --out {out} --epochs {epochs} --seed {seed}"}
     path = save_weights(out / "lmpd.pt", "lmpd", arch, net.state_dict(), meta)
     plot = _plot(out / "lmpd-loss.png", {"train cross-entropy (smoothed)": (list(range(1, len(losses) + 1)), _smooth(losses)),

@@ -1,0 +1,46 @@
+"""`behavenav eval perception` on a tiny setup: the table and the JSON report."""
+from __future__ import annotations
+
+import json
+
+import pytest
+import torch
+
+from agent.cli import main
+from agent.errors import BehavenavError
+from agent.perception_models import LMPD_ARCH, PD_ARCH, LandmarkNet, PlaceNet
+from agent.weights import save_weights
+
+
+@pytest.fixture(scope="module")
+def weights(tmp_path_factory):
+    d = tmp_path_factory.mktemp("w")
+    torch.manual_seed(0)
+    return (save_weights(d / "pd.pt", "pd", PD_ARCH, PlaceNet(**PD_ARCH).state_dict(), {}),
+            save_weights(d / "lmpd.pt", "lmpd", LMPD_ARCH, LandmarkNet(**LMPD_ARCH).state_dict(), {}))
+
+
+def test_eval_perception_writes_the_json_report(weights, tmp_path, capsys):
+    out = tmp_path / "r" / "perception.json"
+    rc = main(["eval", "perception", "--buildings", "1", "--offices", "2", "--place-views", "2", "--landmark-views", "1",
+               "--pd", str(weights[0]), "--lmpd", str(weights[1]), "--json", str(out), "--quiet", "--seed", "4"])
+    assert rc == 0
+    table = capsys.readouterr().out
+    assert "pd   accuracy" in table and "lmpd accuracy" in table and "false detections" in table
+    r = json.loads(out.read_text())
+    assert set(r["pd"]) >= {"accuracy", "confusion"} and set(r["lmpd"]) >= {"accuracy", "false_detection_rate"}
+    conf = r["pd"]["confusion"]
+    assert len(conf) == 3 and all(len(row) == 3 for row in conf)
+    assert sum(map(sum, conf)) == r["pd"]["images"] > 0
+    assert r["pd"]["accuracy"] == pytest.approx(sum(conf[i][i] for i in range(3)) / r["pd"]["images"])
+    assert 0 <= r["lmpd"]["accuracy"] <= 1 and 0 <= r["lmpd"]["false_detection_rate"] <= 1
+    assert r["lmpd"]["images"] > 0 and r["lmpd"]["negatives"] > 0 and r["seed"] == 4
+
+
+def test_eval_perception_errors(weights, tmp_path, capsys):
+    assert main(["eval", "perception", "--buildings", "1", "--pd", str(tmp_path / "none.pt"),
+                 "--lmpd", str(weights[1]), "--quiet"]) == 2
+    assert "none.pt" in capsys.readouterr().err
+    with pytest.raises(BehavenavError, match="--buildings"):
+        from agent.eval_perception import evaluate
+        evaluate(0, pd_weights=weights[0], lmpd_weights=weights[1])
