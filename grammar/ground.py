@@ -46,8 +46,10 @@ IMMEDIATE_OFF = 30  # "immediately" but only after walking on
 WRONG_EXIT = 80  # "exit to the left" when that room's door only leads right
 INTO_ONLY = 20  # "through the hall" read as "into the hall" (the next phrase says which way)
 END_IN_CORRIDOR = 60  # the words stop in a corridor: the walk may stop there too
-EXIT_ACROSS = 30
-ANY_SIDE = 10  # an ordinal that fits only when doors on both sides are counted  # "exit the room" with nothing else: the door across is the only place to be
+EXIT_ACROSS = 30  # "exit the room" with nothing else: the door across is the only place to be
+LEAVE_AGAIN = 40  # a turn read as leaving the place just entered
+ARRIVED_TURN = 60  # ... or as a remark about it ("on your right, just past the sink")
+ANY_SIDE = 10  # an ordinal that fits only when doors on both sides are counted
 
 _BENDS = ("ccl", "ccr", "chl", "chr")
 _SIDE_DOOR = {"left": ("iol",), "right": ("ior",), None: ("iol", "ior")}
@@ -262,7 +264,11 @@ def _turn(step: Turn, gi: GraphIndex, node: str, back, start: str) -> list[Segme
         b = {"left": "ool", "right": "oor", "straight": "oio"}.get(step.side)
         if b in o and step.ordinal in (None, 1):
             pen = WHERE_OFF if step.at or step.ordinal else 0
+            if node != start:  # leaving a place the walk went into: more often a remark on it
+                pen += LEAVE_AGAIN
             segs.append(Segment(((node, b, o[b]),), o[b], node, pen, "out of the room"))
+        if node != start:
+            segs.append(Segment((), node, back, ARRIVED_TURN, "a remark about where you are"))
         return segs
     if back in TURNS and not step.ordinal and not step.again and (
             back[2] == step.side[0] if step.side is not None else back[2] in "lr"):
@@ -365,14 +371,14 @@ def _enter(step: Enter, gi: GraphIndex, node: str, back, start: str) -> list[Seg
             segs.append(Segment((), node, back, (match[node] if match else 0) + 10, "already there"))
         t = gi.out[node].get("oio")
         if t is not None and (match is None or t in match) and step.side in ("across", "straight", None):
-            pen = (match[t] if match else 0) + (0 if step.side else 20)
+            pen = _place_pen(gi, match, t) + (0 if step.side else 20)
             segs.append(Segment(((node, "oio", t),), t, None, pen, "the door across"))
         return segs
     if step.side in ("across", "straight"):  # the door facing the one just left
         for b in ("iol", "ior"):
             t = gi.out[node].get(b)
             if t is not None and t != back and back not in (None, NO_BACK) and (match is None or t in match):
-                segs.append(Segment(((node, b, t),), t, None, match[t] if match else 0, "the door across"))
+                segs.append(Segment(((node, b, t),), t, None, _place_pen(gi, match, t), "the door across"))
     side = step.side if step.side in ("left", "right") else None
     chain = gi.chain(node)
     pass_pen = PASS_NAMED if match else PASS
@@ -384,13 +390,19 @@ def _enter(step: Enter, gi: GraphIndex, node: str, back, start: str) -> list[Seg
             if match is not None and t not in match:
                 continue
             x, edges, passes, cost = chain[i]
-            pen = off + cost * pass_pen // PASS + (match[t] if match else 0)
+            pen = off + cost * pass_pen // PASS + _place_pen(gi, match, t)
             if step.ordinal is not None:
                 pen += _ordinal_penalty(step.ordinal, count)
             elif match is None:
                 pen += LATER_DOOR * (n - 1)
             segs.append(Segment(edges + ((x, b, t),), t, b, pen))
     return segs
+
+
+def _place_pen(gi: GraphIndex, match: Optional[dict[str, float]], t: str) -> int:
+    """How well place ``t`` fits what the words call it, in hundredths of a phrase (place matches
+    are in whole phrases: "the office" that is a room costs 0.3 of one)."""
+    return round(100 * match[t]) if match is not None else 0
 
 
 def _goal(step: Goal, gi: GraphIndex, node: str, back, start: str) -> list[Segment]:
