@@ -142,3 +142,21 @@ def test_generated_buildings_destinations_plan_shortest(seed):
         assert is_walk(graph, start, out["plan"])
         if nx.has_path(graph, start, office):
             assert len(out["plan"]) == nx.shortest_path_length(graph, start, office)
+
+
+def test_a_named_destination_the_words_miss_gets_the_shortest_way_there(building):
+    """'the third door on the left' after the junction is not Office-9 (that is in hall 1's far
+    corridor): the name wins, the plan is the shortest walk to it, and a note says so."""
+    out = translate("exit right, turn left at the intersection and take the third door on the left "
+                    "into office 9", building, "O1")
+    assert out["error"] is None and out["goal"] == "O9"
+    assert is_walk(building, "O1", out["plan"])
+    assert len(out["plan"]) == nx.shortest_path_length(building, "O1", "O9")
+    assert any("took the shortest way" in note for note in out["notes"])
+
+
+def test_a_turn_after_entering_is_not_a_way_out_again(building):
+    """'... enter office 3, it is on your left' must not leave office 3 again to the right."""
+    behaviors, goal = plan_of(building, "O1", "exit right and enter the second door on the left. "
+                                              "Turn right, you are there")
+    assert goal == "O3" and behaviors[-1] == "iol"
