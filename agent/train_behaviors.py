@@ -12,6 +12,9 @@
   of the same episode ``stride, 2*stride, ...`` steps earlier (jitter and recovery views share the
   expert's past), padded with the episode's first frame -- what :class:`agent.models.FrameStack` builds
   at run time.
+* **Mirror augmentation**: each training frame is flipped left-right with probability 1/2 (vy and omega
+  negated, left/right subgoals swapped: ``ool`` mirrored is an ``oor``): the buildings have no handedness,
+  so this doubles the data for free and balances left and right turns.
 * Images are normalised by the mean/std of the training frames (stored in the net).  Adam, batches of
   256, batch norm after every convolution but the last, as in the paper; the learning rate starts at
   1e-3 (not the paper's 1e-4: with the few epochs a CPU affords, 1e-4 had not converged) and decays
@@ -34,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from agent.errors import BehavenavError
-from agent.vocabulary import BEHAVIORS, FAMILY_OF
+from agent.vocabulary import BEHAVIORS, FAMILY_OF, SUBGOALS
 
 #: families, in the paper's order (plus oio); ``behavenav train --model NAME`` accepts these
 MODELS: tuple[str, ...] = ("cf", "io", "oo", "ch", "cc", "oio")
@@ -52,6 +55,8 @@ WIDTH = 16          # first conv's channels (see agent.models.NavNet); inference
 BATCH = 256
 LR = 1e-3
 VAL_EVERY = 6       # every 6th building of a family's data is a validation building
+#: subgoal columns of the mirror image: left <-> right, straight stays
+MIRROR = [SUBGOALS.index({"left": "right", "right": "left"}.get(g, g)) for g in SUBGOALS]
 FIELDS = ("gray", "cmd", "subgoal", "kind", "building", "episode", "step")
 
 
@@ -117,10 +122,21 @@ def split_buildings(building: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return ~val, val
 
 
-def _batch(d: dict, idx: np.ndarray, scale: np.ndarray):
+def _batch(d: dict, idx: np.ndarray, scale: np.ndarray, flip: np.ndarray | None = None):
+    """Images (B, frames, 60, 80), subgoals and scaled commands of frames ``idx``; rows where ``flip``
+    is true are mirrored left-right (image flipped, vy and omega negated, left/right subgoals swapped)."""
     import torch
     x = torch.from_numpy(d["x"][d["stack"][idx]].astype(np.float32)) / 4.0     # (B, frames, 60, 80)
-    return x, torch.from_numpy(d["subgoal"][idx]), torch.from_numpy(d["cmd"][idx] / scale)
+    g = d["subgoal"][idx]
+    y = d["cmd"][idx] / scale
+    if flip is not None and flip.any():
+        f = torch.from_numpy(flip)
+        x[f] = x[f].flip(-1)
+        g = g.copy()
+        y = y.copy()
+        g[flip] = g[flip][:, MIRROR]
+        y[flip, 1:] *= -1
+    return x, torch.from_numpy(g), torch.from_numpy(y.astype(np.float32))
 
 
 def evaluate(net, d: dict, idx: np.ndarray, batch: int = 1024) -> dict[str, float]:
@@ -176,7 +192,7 @@ def loss_plot(path: Path, title: str, train: list[float], val: list[float], best
 
 def train(model: str, data: str | Path, out: str | Path, epochs: int | None = None, seed: int = 0, *,
           width: int = WIDTH, frames: int | None = None, stride: int | None = None, batch: int = BATCH,
-          lr: float = LR, max_shards: int | None = None, progress: bool = True) -> dict[str, Any]:
+          lr: float = LR, flip: bool = True, max_shards: int | None = None, progress: bool = True) -> dict[str, Any]:
     """Train family ``model`` on ``data``; write weights, loss plot and report to ``out``; return the report."""
     import torch
     from tqdm import tqdm
@@ -218,7 +234,8 @@ def train(model: str, data: str | Path, out: str | Path, epochs: int | None = No
         order = tr[rng.permutation(len(tr))]
         tot, cnt = 0.0, 0
         for k in range(0, len(order), batch):
-            x, g, y = _batch(d, order[k:k + batch], SCALE)
+            rows = order[k:k + batch]
+            x, g, y = _batch(d, rows, SCALE, rng.random(len(rows)) < 0.5 if flip else None)
             loss = ((net(x, g) - y) ** 2).mean()
             opt.zero_grad(set_to_none=True)
             loss.backward()
@@ -244,7 +261,7 @@ def train(model: str, data: str | Path, out: str | Path, epochs: int | None = No
         "command": "behavenav " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if Path(sys.argv[0]).name == "behavenav"
         else " ".join(shlex.quote(a) for a in sys.argv),
         "family": model, "behaviors": behaviors_of(model), "data": [str(p) for p in datasets(data)],
-        "seed": seed, "epochs": epochs, "best_epoch": best_epoch + 1, "batch": batch, "lr": lr,
+        "seed": seed, "epochs": epochs, "mirror_augmentation": flip, "best_epoch": best_epoch + 1, "batch": batch, "lr": lr,
         "optimizer": "Adam, cosine decay", "loss": "MSE of (vx/MAX_VX, vy/MAX_VY, omega/MAX_OMEGA)",
         "image_mean": mean, "image_std": std,
         "train_frames": int(len(tr)), "val_frames": int(len(va)),

@@ -11,7 +11,7 @@ import torch
 from agent.cli import main
 from agent.errors import BehavenavError
 from agent.models import NavNet
-from agent.train_behaviors import CONFIG, MODELS, load_family, split_buildings, train
+from agent.train_behaviors import CONFIG, MODELS, _batch, load_family, split_buildings, train
 from agent.weights import load_weights
 from sim.datagen import DatagenConfig, generate_dataset
 
@@ -109,3 +109,16 @@ def test_train_cli(data, tmp_path, capsys):
     assert main(["train", "--model", "cf", "--data", str(data), "--out", str(tmp_path), "--epochs", "1"]) == 0
     line = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("{")][-1]
     assert json.loads(line)["model"] == "cf" and (tmp_path / "cf.pt").is_file()
+
+
+def test_mirror_augmentation_flips_image_turns_and_subgoal():
+    rng = np.random.default_rng(0)
+    d = {"x": rng.integers(0, 1021, (2, 60, 80)).astype(np.uint16), "stack": np.array([[0], [1]]),
+         "subgoal": np.array([[1, 0, 0], [0, 0, 1]], np.float32),
+         "cmd": np.array([[0.5, 0.2, -0.6], [0.4, -0.1, 0.3]], np.float32)}
+    scale = np.ones(3, np.float32)
+    x0, g0, y0 = _batch(d, np.array([0, 1]), scale)
+    x1, g1, y1 = _batch(d, np.array([0, 1]), scale, np.array([True, False]))
+    assert torch.equal(x1[0], x0[0].flip(-1)) and torch.equal(x1[1], x0[1])
+    assert g1.tolist() == [[0, 1, 0], [0, 0, 1]]                      # left -> right; straight stays
+    assert np.allclose(y1.numpy(), [[0.5, -0.2, 0.6], [0.4, -0.1, 0.3]])
