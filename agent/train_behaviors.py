@@ -278,3 +278,139 @@ def train(model: str, data: str | Path, out: str | Path, epochs: int | None = No
               "val_frames": int(len(va)), "val_buildings": meta["val_buildings"], "seconds": round(seconds, 1)}
     (out / f"{model}-report.json").write_text(json.dumps(report, indent=1) + "\n")
     return report
+
+
+# ---------------------------------------------------------------------------------------------
+# DAgger: the learned policy drives, the expert labels the states it visits
+# ---------------------------------------------------------------------------------------------
+
+DAGGER_OFF_ROUTE = 1.0      # m from the expert's route: its labels are not trusted beyond, the run stops
+
+
+def dagger(family: str, weights: str | Path, out: str | Path, episodes: int, seed: int = 100,
+           beta: float = 0.2, maps: int = 50, offices: int = 16, shard_episodes: int = 8,
+           progress: bool = True) -> dict:
+    """One DAgger round: record ``episodes`` runs per behavior of ``family`` on TRAIN buildings in which
+    the learned behavior (``weights``) drives (the expert's command instead with probability ``beta`` per
+    step) and every visited frame is labelled with the expert's command at that pose (a fresh
+    :class:`sim.expert.Expert` on the episode's RRT* route).  A run ends at the episode's success, the
+    expert's goal, ``DAGGER_OFF_ROUTE`` metres off the route, or a step limit.  Writes a dataset folder
+    that :func:`load_family` reads like a datagen one (frames are ``kind`` expert; ``step`` orders them
+    for the frame stacks).  Deterministic given the arguments (and the weights)."""
+    import warnings
+    from tqdm import tqdm
+    from agent.behaviors import Behavior, load_net
+    from sim import datagen
+    from sim.episodes import demonstrate, sample_episode, success
+    from sim.expert import Expert
+    from sim.splits import building_seed
+    from sim.world import World
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    net, _ = load_net(family, weights)
+    rng = np.random.default_rng(seed)
+    behs = behaviors_of(family)
+    have: dict[str, list[int]] = {b: [] for b in behs}
+    from agent.ground_truth import behavioral_graph
+    from sim.floorplan import generate
+
+    def building(s: int):
+        plan = generate(s, offices)
+        return plan, behavioral_graph(plan)
+
+    for i in range(maps):
+        s = building_seed("train", i)
+        present = {b for _, _, b in building(s)[1].edges(data="behavior")}
+        for b in behs:
+            if b in present:
+                have[b].append(s)
+    shards, t0 = [], time.perf_counter()
+    bar = tqdm(total=episodes * len(behs), desc=f"dagger {family}", unit="episode", disable=not progress,
+               file=sys.stderr, dynamic_ncols=True)
+    for b in behs:
+        for k, first in enumerate(range(0, episodes, shard_episodes)):
+            bseed = have[b][(k * 7 + seed) % len(have[b])]
+            plan, graph = building(bseed)
+            cols: dict[str, list] = {f: [] for f in ("gray", "cmd", "subgoal", "behavior", "kind", "pose",
+                                                     "building", "episode", "step")}
+            stats = {"runs": 0, "success": 0, "off_route": 0}
+            with World(plan) as world:
+                for e in range(first, min(first + shard_episodes, episodes)):
+                    bar.update(1)
+                    es = int(np.random.SeedSequence([seed, BEHAVIORS.index(b), e]).generate_state(1)[0] & 0x7FFFFFFF)
+                    try:
+                        with warnings.catch_warnings():
+                            warnings.simplefilter("ignore")
+                            ep = sample_episode(plan, b, es, graph)
+                            demo = demonstrate(plan, ep, graph, time_limit=30.0)
+                    except BehavenavError:
+                        continue
+                    if not demo.success:
+                        continue
+                    expert, pol = Expert(demo.path, ep.goal[2]), Behavior(b, net)
+                    world.reset_robot(*ep.start)
+                    stats["runs"] += 1
+                    for step in range(2 * len(demo.rollout.steps) + 60):
+                        pose = world.pose()
+                        label = expert.command(pose)
+                        if expert.done:
+                            break
+                        if float(np.min(np.hypot(*(demo.path.xy - pose[:2]).T))) > DAGGER_OFF_ROUTE:
+                            stats["off_route"] += 1
+                            break
+                        img = world.camera_gray()
+                        act = pol.act(img)
+                        for f, v in (("gray", img), ("cmd", label), ("subgoal", ep.subgoal),
+                                     ("behavior", BEHAVIORS.index(b)), ("kind", 0), ("pose", pose),
+                                     ("building", bseed), ("episode", e), ("step", step)):
+                            cols[f].append(v)
+                        world.step(*(label if rng.random() < beta else act))
+                        if success(b, plan, world.pose(), ep.edge, graph):
+                            stats["success"] += 1
+                            break
+            n = len(cols["gray"])
+            arrays = {"gray": np.array(cols["gray"], np.uint8).reshape(n, 120, 160),
+                      "cmd": np.array(cols["cmd"], np.float32).reshape(n, 3),
+                      "subgoal": np.array(cols["subgoal"], np.float32).reshape(n, 3),
+                      "behavior": np.array(cols["behavior"], np.int8), "kind": np.array(cols["kind"], np.int8),
+                      "pose": np.array(cols["pose"], np.float32).reshape(n, 3),
+                      "building": np.array(cols["building"], np.int32),
+                      "episode": np.array(cols["episode"], np.int32), "step": np.array(cols["step"], np.int32)}
+            name = f"{b}-dagger-{k:05d}.npz"
+            (out / name).write_bytes(datagen.npz_bytes(arrays))
+            shards.append({"file": name, "behavior": b, "building": bseed, "frames": n, **stats})
+    bar.close()
+    manifest = {"format": datagen.FORMAT, "version": datagen.FORMAT_VERSION, "kind": "dagger",
+                "family": family, "weights": str(weights), "seed": seed, "beta": beta, "episodes": episodes,
+                "frames": sum(s["frames"] for s in shards), "shards": shards,
+                "seconds": round(time.perf_counter() - t0, 1)}
+    (out / "manifest.json").write_text(json.dumps(manifest, indent=1) + "\n")
+    return {k: v for k, v in manifest.items() if k != "shards"} | {
+        "runs": sum(s["runs"] for s in shards), "success": sum(s["success"] for s in shards)}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m agent.train_behaviors dagger --family oo --weights W --episodes N --out DIR``."""
+    import argparse
+    ap = argparse.ArgumentParser(prog="python -m agent.train_behaviors",
+                                 description="DAgger data: learned behavior drives, expert labels")
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    d = sub.add_parser("dagger")
+    d.add_argument("--family", required=True, choices=MODELS)
+    d.add_argument("--weights", required=True, help="folder of <family>.pt, or a .pt file")
+    d.add_argument("--episodes", type=int, required=True, help="episodes per behavior of the family")
+    d.add_argument("--out", required=True)
+    d.add_argument("--seed", type=int, default=100)
+    d.add_argument("--beta", type=float, default=0.2, help="chance per step that the expert drives")
+    d.add_argument("--offices", type=int, default=16)
+    a = ap.parse_args(argv)
+    try:
+        print(json.dumps(dagger(a.family, a.weights, a.out, a.episodes, a.seed, a.beta, offices=a.offices)))
+    except BehavenavError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
