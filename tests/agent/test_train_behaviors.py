@@ -122,3 +122,17 @@ def test_mirror_augmentation_flips_image_turns_and_subgoal():
     assert torch.equal(x1[0], x0[0].flip(-1)) and torch.equal(x1[1], x0[1])
     assert g1.tolist() == [[0, 1, 0], [0, 0, 1]]                      # left -> right; straight stays
     assert np.allclose(y1.numpy(), [[0.5, -0.2, 0.6], [0.4, -0.1, 0.3]])
+
+
+def test_dagger_round_writes_a_dataset_that_training_reads(tmp_path):
+    from agent.train_behaviors import dagger
+    from agent.weights import save_weights
+    torch.manual_seed(0)
+    net = NavNet(2, 1, 4, 8)
+    save_weights(tmp_path / "cf.pt", "cf", net.arch(), net.state_dict(), {})
+    r = dagger("cf", tmp_path, tmp_path / "dagger", 1, seed=3, beta=0.5, maps=2, offices=8, progress=False)
+    assert r["runs"] == 1 and r["frames"] > 0
+    d = load_family(tmp_path / "dagger", "cf", 2, 1)
+    assert len(d["kind"]) == r["frames"] and (d["kind"] == 0).all()
+    assert np.array_equal(d["step"], np.arange(len(d["step"])))        # one run, in order
+    assert (np.abs(d["cmd"]) <= [1.0, 0.5, 1.5]).all()
