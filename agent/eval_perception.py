@@ -8,8 +8,10 @@ rendered with ``--seed``:
 * **pd**: accuracy and confusion matrix (rows: true place type, columns: predicted) over the place
   views, the same number in offices, corridors and halls (buildings without a hall give none);
 * **lmpd**: a memory is written from the building's tour views (three per picture, key regions chosen
-  by the network itself, no boxes), then every other view is asked.  Accuracy: views whose most visible
-  picture has at least 100 pixels, answered with that picture's place.  False detection rate: views
+  by the network itself, no boxes) of four places in five (every fifth place, by name, is left
+  unwritten), then every other view is asked.  Accuracy: views whose most visible picture has at least
+  100 pixels and marks a written place, answered with that place.  Unwritten rejection: views of the
+  unwritten places' pictures answered None.  False detection rate: views
   with no picture pixel at all (place views that show none, and landmark poses re-rendered with every
   picture hidden) that are answered with any place.
 """
@@ -53,7 +55,8 @@ def evaluate(buildings: int = 10, seed: int = 0, pd_weights=None, lmpd_weights=N
         parts.append(evaluate_lmpd_buildings(lm, [views]))
     n = int(conf.sum())
     sums = {k: sum(p[k] for p in parts) for k in ("correct", "images", "false_detections", "negatives",
-                                                  "hidden_false", "hidden", "places_written")}
+                                                  "hidden_false", "hidden", "places_written",
+                                                  "unwritten_rejected", "unwritten")}
     by_n: dict[str, list[int]] = {}
     for p in parts:
         for k, v in p["views_by_picture_pixels"].items():
@@ -66,6 +69,8 @@ def evaluate(buildings: int = 10, seed: int = 0, pd_weights=None, lmpd_weights=N
         "lmpd": {"accuracy": sums["correct"] / max(1, sums["images"]),
                  "false_detection_rate": sums["false_detections"] / max(1, sums["negatives"]),
                  "false_detection_rate_hidden_pictures": sums["hidden_false"] / max(1, sums["hidden"]),
+                 "unwritten_rejection_rate": sums["unwritten_rejected"] / max(1, sums["unwritten"]),
+                 "unwritten_views": sums["unwritten"],
                  "images": sums["images"], "negatives": sums["negatives"], "places_written": sums["places_written"],
                  "min_picture_pixels": MIN_LANDMARK_PX,
                  "accuracy_by_picture_pixels": {k: (c / t if t else None) for k, (c, t) in by_n.items()},
@@ -91,6 +96,8 @@ def format_report(r: dict) -> str:
               f"({lm['places_written']} places written)",
               f"     false detections {lm['false_detection_rate']:.4f} on {lm['negatives']} views without a picture "
               f"(pictures hidden: {lm['false_detection_rate_hidden_pictures']:.4f})",
+              f"     unwritten pictures rejected {lm['unwritten_rejection_rate']:.4f} on {lm['unwritten_views']} views "
+              f"(every 5th place of a building left out of its memory)",
               "     accuracy by picture size: " + ", ".join(
                   f"{k} {v:.3f} ({lm['views_by_picture_pixels'][k]})" if v is not None else f"{k} - (0)"
                   for k, v in lm["accuracy_by_picture_pixels"].items()),

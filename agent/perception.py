@@ -171,11 +171,12 @@ class LandmarkDetector:
             return self.net.keys(desc[torch.arange(len(desc)), pick]).numpy()
 
     def queries(self, images) -> "object":
-        """(N, R, D) unit queries of the R regions of N images (torch tensor)."""
+        """(N, R, D) queries of the R regions of N images (torch tensor; unit length times the region's
+        weight, see :meth:`LandmarkNet.queries`)."""
         import torch
-        desc, _ = self._regions(images)
+        desc, obj = self._regions(images)
         with torch.inference_mode():
-            return self.net.queries(desc)
+            return self.net.queries(desc, obj)
 
 
 class LandmarkMemory:

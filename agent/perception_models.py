@@ -16,9 +16,13 @@
   ``alpha_unk`` is one trained constant (the unknown-place score, a threshold on accepting a
   detection).  Training uses the softmax (:meth:`LandmarkNet.logits` + cross-entropy); at run time
   :func:`hard_max` picks the place with the highest score, or none when ``alpha_unk`` is higher.
-  Deviation from the paper, on purpose: slots are *averaged* per place instead of summed, so that a
+  Deviations from the paper, on purpose: slots are *averaged* per place instead of summed, so that a
   place written from more views does not score higher just for that (with m views per place, as in the
-  paper, the two differ by the constant m, which ``scale`` absorbs).
+  paper, the two differ by the constant m, which ``scale`` absorbs); and with ``pool="weighted"`` (the
+  default) each region's cosine is weighted by sigmoid(objectness), so the ~78 regions of wall and
+  floor around a picture add ~0 instead of noise (``pool="sum"`` is the paper's plain sum; trained
+  from scratch on our data it stalled at 5% validation accuracy after 400 steps, where the weighted sum
+  learns -- see the report).
   A 1x1 ``objectness`` head (trained with the landmark boxes) says which region holds a picture, so a
   memory can be written from views without boxes: the key is taken at the most picture-like region
   (the paper takes "the image region that most overlaps the landmark", known during training).
@@ -97,15 +101,19 @@ class PlaceNet(nn.Module):
 
 # ------------------------------------------------------------------------------------------ lmpd
 LMPD_ARCH: dict[str, Any] = {"width": 12, "features": 64, "embed": 64, "height_px": IMAGE_HEIGHT,
-                             "width_px": IMAGE_WIDTH}
+                             "width_px": IMAGE_WIDTH, "pool": "weighted"}
+POOLS = ("weighted", "sum")
 
 
 class LandmarkNet(nn.Module):
     """Region descriptors, keys, queries, objectness and the memory scores of the paper's Eq. (MemNw)."""
 
     def __init__(self, width: int = 12, features: int = 64, embed: int = 64, height_px: int = IMAGE_HEIGHT,
-                 width_px: int = IMAGE_WIDTH) -> None:
+                 width_px: int = IMAGE_WIDTH, pool: str = "weighted") -> None:
         super().__init__()
+        if pool not in POOLS:
+            raise ValueError(f"unknown region pooling {pool!r}; accepted: {', '.join(POOLS)}")
+        self.pool = pool
         w, c = int(width), int(features)
         self.size = (int(height_px), int(width_px))
         self.grid = grid_shape(*self.size)
@@ -115,8 +123,10 @@ class LandmarkNet(nn.Module):
         self.objectness = nn.Conv2d(c, 1, 1)
         self.key = nn.Linear(c, int(embed), bias=False)      # the paper's F (memory keys)
         self.query = nn.Linear(c, int(embed), bias=False)    # the paper's W (image regions)
-        self.log_scale = nn.Parameter(torch.tensor(2.0))     # scale = e^2 ~ 7.4 at start
-        self.unknown = nn.Parameter(torch.tensor(3.0))       # alpha_unk, the unknown-place score
+        # scale 10 and unknown score 5 at start: one picture region must match with cosine > 0.5 (if the
+        # unknown score may rise and the scale fall fast, training settles in "always unknown")
+        self.log_scale = nn.Parameter(torch.tensor(2.302585))
+        self.unknown = nn.Parameter(torch.tensor(5.0))
 
     # regions ------------------------------------------------------------------------------
     def regions(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -129,17 +139,23 @@ class LandmarkNet(nn.Module):
         """Unit-length keys F(d) of (..., C) descriptors."""
         return F.normalize(self.key(descriptors), dim=-1)
 
-    def queries(self, descriptors: torch.Tensor) -> torch.Tensor:
-        """Unit-length queries W(d) of (..., C) descriptors."""
-        return F.normalize(self.query(descriptors), dim=-1)
+    def queries(self, descriptors: torch.Tensor, objectness: torch.Tensor | None = None) -> torch.Tensor:
+        """Queries of (B, R, C) region descriptors: unit-length W(d), each times its region's weight,
+        sigmoid(objectness) with ``pool="weighted"``, 1 with ``pool="sum"`` (the paper)."""
+        q = F.normalize(self.query(descriptors), dim=-1)
+        if self.pool == "weighted":
+            if objectness is None:
+                raise ValueError("weighted pooling needs the regions' objectness logits")
+            q = q * torch.sigmoid(objectness).unsqueeze(-1)
+        return q
 
     # scores -------------------------------------------------------------------------------
     def scores(self, queries: torch.Tensor, keys: torch.Tensor, slot_place: torch.Tensor, n_places: int) -> torch.Tensor:
-        """alpha: (B, n_places) from (B, R, D) unit queries and (K, D) unit keys; ``slot_place`` (K,) says
-        which place each key (memory slot) belongs to.  Cosines are summed over regions, averaged over
-        a place's slots, times the trained scale."""
-        qsum = queries.sum(dim=1)                              # sum over regions of unit vectors
-        cos = qsum @ keys.T                                    # (B, K): sum_l cos(q_l, k)
+        """alpha: (B, n_places) from (B, R, D) queries (:meth:`queries`) and (K, D) unit keys;
+        ``slot_place`` (K,) says which place each key (memory slot) belongs to.  Cosines (times the region
+        weights) are summed over regions, averaged over a place's slots, times the trained scale."""
+        qsum = queries.sum(dim=1)                              # sum over regions (of weighted unit vectors)
+        cos = qsum @ keys.T                                    # (B, K): sum_l w_l cos(q_l, k)
         onehot = F.one_hot(slot_place.long(), n_places).to(cos.dtype)   # (K, P)
         per_place = (cos @ onehot) / onehot.sum(0).clamp_min(1.0)
         return per_place * self.log_scale.exp()

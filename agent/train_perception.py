@@ -44,6 +44,7 @@ from agent.errors import BehavenavError
 from agent.vocabulary import PLACE_TYPES
 from sim.floorplan import LANDMARK_POOL, LANDMARK_SIZE, FloorPlan
 from sim.robot import FOV_DEG, IMAGE_HEIGHT, IMAGE_WIDTH, ROBOT_RADIUS
+from sim.splits import split_of
 
 MODELS = ("pd", "lmpd")
 DATA_FORMAT = "behavenav-perception-data"
@@ -63,7 +64,7 @@ MIN_AHEAD = 1.0          # m of free view straight ahead for a place view
 MIN_LANDMARK_PX = 100    # a picture this large (pixels) "is in the image" (datagen's landmark_min_pixels)
 OFFICES = 16             # offices per building (datagen's default)
 
-DEFAULT_EPOCHS = {"pd": 10, "lmpd": 4}
+DEFAULT_EPOCHS = {"pd": 10, "lmpd": 5}
 
 
 # =========================================================================================== buildings
@@ -100,6 +101,38 @@ def free_ahead(boxes: np.ndarray, x: float, y: float, yaw: float, cap: float = 2
 
 
 # =========================================================================================== poses
+#: what counts as a *navigation view* of a place type (what the robot sees while it moves there): in
+#: an office at least OFFICE_AHEAD m of free view ahead (it looks across the room, not at a wall), in a
+#: hall HALL_AHEAD m, in a corridor MIN_AHEAD m and a heading within CORRIDOR_YAW_DEG of the corridor's
+#: axis (a robot only looks sideways into an office door while it turns into it, where the place type
+#: is about to change anyway).  pd is trained and evaluated on these views.
+OFFICE_AHEAD = 1.5
+HALL_AHEAD = 2.5
+CORRIDOR_YAW_DEG = 40.0
+
+
+def navigation_view(plan: FloorPlan, boxes: np.ndarray, pose, place_type: str | None = None) -> bool:
+    """Whether ``pose`` is a navigation view of its place type (see OFFICE_AHEAD and friends)."""
+    x, y, yaw = (float(v) for v in pose)
+    place_type = place_type or plan.place_type_at(x, y)
+    ahead = free_ahead(boxes, x, y, yaw)
+    if place_type == "office":
+        return ahead >= OFFICE_AHEAD
+    if place_type == "hall":
+        return ahead >= HALL_AHEAD
+    if place_type != "corridor" or ahead < MIN_AHEAD:
+        return False
+    lim = math.radians(CORRIDOR_YAW_DEG)
+    for c in plan.corridors:
+        s_, lat = (x, y - c.c) if c.axis == "x" else (y, x - c.c)
+        if abs(lat) <= 1.2 and c.s0 - 1.2 <= s_ <= c.s1 + 1.2:
+            base = 0.0 if c.axis == "x" else math.pi / 2
+            d = abs((yaw - base + math.pi / 2) % math.pi - math.pi / 2)      # to the axis, either way
+            if d <= lim:
+                return True
+    return False
+
+
 def _place_pose(plan: FloorPlan, boxes, rng, place_type: str, tries: int = 200):
     from sim.kinematics import disc_free
     inset = ROBOT_RADIUS + 0.1
@@ -121,7 +154,7 @@ def _place_pose(plan: FloorPlan, boxes, rng, place_type: str, tries: int = 200):
                 yaw = rng.uniform(-math.pi, math.pi)
         if plan.place_type_at(x, y) != place_type or not disc_free(plan, x, y):
             continue
-        if free_ahead(boxes, x, y, yaw) < MIN_AHEAD:
+        if not navigation_view(plan, boxes, (x, y, yaw), place_type):
             continue
         return (float(x), float(y), float((yaw + math.pi) % (2 * math.pi) - math.pi))
     return None
@@ -435,9 +468,16 @@ def _seed_everything(seed: int) -> np.random.Generator:
 
 # =========================================================================================== pd
 def _pd_arrays(buildings: list[dict], channels: int, kinds=(0, 1, 2, 3)) -> tuple[np.ndarray, np.ndarray]:
+    """pd inputs and labels of the navigation views (:func:`navigation_view`) among ``kinds``."""
+    from sim.kinematics import wall_boxes
     xs, ys = [], []
     for b in buildings:
-        keep = (b["place_type"] >= 0) & np.isin(b["kind"], kinds)
+        split = split_of(int(b["building"]))
+        plan = perception_building(int(b["building"]), "eval" if split == "eval" else split, int(b.get("offices", OFFICES)))
+        boxes = wall_boxes(plan)
+        nav = np.array([t >= 0 and navigation_view(plan, boxes, p, PLACE_TYPES[t])
+                        for p, t in zip(b["pose"], b["place_type"])], bool)
+        keep = nav & np.isin(b["kind"], kinds)
         xs.append(pd_input(b["rgb"][keep], channels))
         ys.append(b["place_type"][keep].astype(np.int64))
     return np.concatenate(xs), np.concatenate(ys)
@@ -529,6 +569,7 @@ class _LmpdBuilding:
         self.rgb = b["rgb"]
         self.kind, self.lm, self.px = b["kind"], b["landmark"].astype(int), b["landmark_pixels"]
         self.total = b["landmark_total"]
+        self.design = b["design"].astype(int)
         self.frac, self.best = region_targets(b["landmark_box"], grid)
         tour = (self.kind == 3) & (self.px >= 2 * MIN_LANDMARK_PX)
         self.tours: dict[int, np.ndarray] = {}
@@ -545,7 +586,7 @@ def _lmpd_forward(net, images):
 
 
 def train_lmpd(data, out, epochs: int | None, seed: int, arch: dict | None = None, keys_per_place: int = 1,
-               max_places: int = 12, queries: int = 24, lr: float = 2e-3, progress: bool = True,
+               max_places: int = 12, queries: int = 24, lr: float = 2e-3, progress: bool = True, teacher: float = 0.4,
                steps_per_epoch: int | None = None) -> dict:
     import torch
     import torch.nn.functional as F
@@ -566,9 +607,13 @@ def train_lmpd(data, out, epochs: int | None, seed: int, arch: dict | None = Non
     if not blds:
         raise BehavenavError(f"{data}: no training building has two pictures with tour views")
     n_pos = sum(len(b.pos) for b in blds)
-    steps_per_epoch = steps_per_epoch or max(1, n_pos // (queries // 2))
+    steps_per_epoch = steps_per_epoch or max(1, n_pos // queries)
     steps = epochs * steps_per_epoch
-    opt = torch.optim.Adam(net.parameters(), lr=lr)
+    # auxiliary, training only (not saved): classify the design seen at the picture's region among all
+    # designs, a strong signal that makes region descriptors design-specific quickly; the memory's
+    # matching (keys F, queries W) is learned on top of them by the episodes
+    aux = torch.nn.Linear(net.key.in_features, LANDMARK_POOL)
+    opt = torch.optim.Adam(list(net.parameters()) + list(aux.parameters()), lr=lr)
     sched = _schedule(opt, steps, 0.1)
     losses, val_x, val_acc, val_fdr = [], [], [], []
     bar = tqdm(total=steps, desc="train lmpd", unit="step", disable=not progress)
@@ -598,19 +643,30 @@ def train_lmpd(data, out, epochs: int | None, seed: int, arch: dict | None = Non
         nk = len(key_idx)
         kbest = torch.from_numpy(b.best[idx[:nk]]).long()
         keys = net.keys(desc[torch.arange(nk), kbest])
-        qs = net.queries(desc[nk:])
+        target = torch.from_numpy(np.minimum(1.0, b.frac[idx] * 2.0))
+        if net.pool == "weighted":
+            # teacher forcing of the region weights: from the boxes' (target) weights at the start to
+            # the network's own sigmoid(objectness) after `teacher` of the steps (what run time uses);
+            # with untrained weights, the ~78 background regions drown the picture's cosine
+            lam = max(0.0, 1.0 - step / max(1, teacher * steps))
+            w = lam * target[nk:] + (1 - lam) * torch.sigmoid(obj[nk:])
+            qs = F.normalize(net.query(desc[nk:]), dim=-1) * w.unsqueeze(-1)
+        else:
+            qs = net.queries(desc[nk:])
         alpha = net.scores(qs, keys, torch.tensor(slot), n_w)
         ce = F.cross_entropy(net.logits(alpha), torch.from_numpy(labels).long())
-        target = torch.from_numpy(np.minimum(1.0, b.frac[idx] * 2.0))
-        bce = F.binary_cross_entropy_with_logits(obj, target, pos_weight=torch.tensor(5.0))
-        loss = ce + 0.5 * bce
+        bce = F.binary_cross_entropy_with_logits(obj, target, pos_weight=torch.tensor(2.0))
+        seen = np.nonzero((b.px[idx] >= MIN_LANDMARK_PX) & (b.design[idx] >= 0))[0]
+        cls = F.cross_entropy(aux(desc[torch.from_numpy(seen), torch.from_numpy(b.best[idx[seen]]).long()]),
+                              torch.from_numpy(b.design[idx[seen]].astype(np.int64))) if len(seen) else 0.0
+        loss = ce + bce + cls
         opt.zero_grad()
         loss.backward()
         opt.step()
         sched.step()
         losses.append(float(ce.detach()))
         bar.update(1)
-        bar.set_postfix(ce=f"{np.mean(losses[-20:]):.3f}", obj=f"{float(bce.detach()):.3f}",
+        bar.set_postfix(ce=f"{np.mean(losses[-20:]):.3f}", obj=f"{float(bce.detach()):.3f}", cls=f"{float(cls):.2f}",
                         scale=f"{float(net.log_scale.detach().exp()):.1f}", unk=f"{float(net.unknown.detach()):.1f}")
         if (step + 1) % steps_per_epoch == 0 or step + 1 == steps:
             v = evaluate_lmpd_buildings(net, val_b)
@@ -636,28 +692,40 @@ def train_lmpd(data, out, epochs: int | None, seed: int, arch: dict | None = Non
             "epochs": epochs, "steps": steps}
 
 
-def evaluate_lmpd_buildings(net_or_detector, buildings: list[dict], use_boxes: bool = False) -> dict:
+def evaluate_lmpd_buildings(net_or_detector, buildings: list[dict], use_boxes: bool = False,
+                            leave_out_every: int = 5) -> dict:
     """Per building: write a memory from its tour views (key region picked by the objectness head, or
-    by the ground-truth box with ``use_boxes``), then detect on every other view.  Accuracy over views
-    whose most visible picture has >= MIN_LANDMARK_PX pixels (also by picture size); false detection
+    by the ground-truth box with ``use_boxes``), leaving every ``leave_out_every``-th place (sorted by
+    name) unwritten, then detect on every other view.  Accuracy over views whose most visible picture
+    has >= MIN_LANDMARK_PX pixels and marks a written place (also by picture size); false detection
     rate over views with no picture pixel at all (natural ones, and landmark poses with the pictures
-    hidden)."""
+    hidden); unwritten rejection rate: views of the unwritten places' pictures answered None."""
     from agent.perception import LandmarkDetector, LandmarkMemory
     det = net_or_detector if isinstance(net_or_detector, LandmarkDetector) else LandmarkDetector.from_net(net_or_detector)
     buckets = ((MIN_LANDMARK_PX, 300), (300, 1000), (1000, 10 ** 9))
     c = {"correct": 0, "images": 0, "false_detections": 0, "negatives": 0, "hidden_false": 0, "hidden": 0,
-         "places_written": 0}
+         "places_written": 0, "unwritten_rejected": 0, "unwritten": 0}
     by = {f"{lo}-{hi if hi < 10 ** 9 else 'max'}px": [0, 0] for lo, hi in buckets}
     for b in buildings:
         mem = LandmarkMemory(det)
         tour = np.nonzero((b["kind"] == 3) & (b["landmark_pixels"] >= 2 * MIN_LANDMARK_PX))[0]
         places = b["landmark_place"]
-        for place in np.unique(places[tour]):
+        names = sorted(set(places[tour].tolist()))
+        left = {p for i, p in enumerate(names) if leave_out_every and i % leave_out_every == leave_out_every - 1}
+        for place in names:
+            if place in left:
+                continue
             rows = tour[places[tour] == place]
             mem.write(str(place), b["rgb"][rows], boxes=b["landmark_box"][rows] if use_boxes else None)
         c["places_written"] += len(mem)
         q = np.nonzero(b["kind"] != 3)[0]
-        pos = q[b["landmark_pixels"][q] >= MIN_LANDMARK_PX]
+        big = q[b["landmark_pixels"][q] >= MIN_LANDMARK_PX]
+        unw = big[np.isin(places[big], list(left))] if left else big[:0]
+        pos = big[np.isin(places[big], mem.places)]
+        if len(unw):
+            got = mem.detect_batch(b["rgb"][unw])
+            c["unwritten_rejected"] += sum(g.place is None for g in got)
+            c["unwritten"] += len(unw)
         neg = q[b["landmark_total"][q] == 0]
         if len(pos):
             got = mem.detect_batch(b["rgb"][pos])
@@ -679,6 +747,7 @@ def evaluate_lmpd_buildings(net_or_detector, buildings: list[dict], use_boxes: b
     return {"accuracy": c["correct"] / max(1, c["images"]),
             "false_detection_rate": c["false_detections"] / max(1, c["negatives"]),
             "false_detection_rate_hidden_pictures": c["hidden_false"] / max(1, c["hidden"]),
+            "unwritten_rejection_rate": c["unwritten_rejected"] / max(1, c["unwritten"]),
             "accuracy_by_picture_pixels": {k: (v[0] / v[1] if v[1] else None) for k, v in by.items()},
             "views_by_picture_pixels": {k: v[1] for k, v in by.items()},
             "correct_by_picture_pixels": {k: v[0] for k, v in by.items()}, **c}
@@ -690,7 +759,8 @@ def train(model: str, data, out, epochs: int | None, seed: int) -> dict:
     import torch
     if model not in MODELS:
         raise BehavenavError(f"unknown perception model {model!r}; accepted: {' '.join(MODELS)}")
-    torch.set_num_threads(max(1, min(os.cpu_count() or 1, 4)))
+    # OMP_NUM_THREADS, when set, wins (e.g. 1 each to train pd and lmpd side by side)
+    torch.set_num_threads(int(os.environ.get("OMP_NUM_THREADS") or max(1, min(os.cpu_count() or 1, 4))))
     if model == "pd":
         return train_pd(data, out, epochs, seed)
     return train_lmpd(data, out, epochs, seed)
