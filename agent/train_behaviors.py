@@ -54,6 +54,7 @@ CONFIG: dict[str, dict[str, int]] = {
 WIDTH = 16          # first conv's channels (see agent.models.NavNet); inference ~1 ms on one core
 BATCH = 256
 LR = 1e-3
+DAGGER_REPEAT = 3   # DAgger frames count this many times per epoch
 VAL_EVERY = 6       # every 6th building of a family's data is a validation building
 #: subgoal columns of the mirror image: left <-> right, straight stays
 MIRROR = [SUBGOALS.index({"left": "right", "right": "left"}.get(g, g)) for g in SUBGOALS]
@@ -80,12 +81,14 @@ def datasets(data: str | Path) -> list[Path]:
 def load_family(data: str | Path, family: str, frames: int, stride: int,
                 max_shards: int | None = None) -> dict[str, np.ndarray]:
     """All frames of ``family`` under ``data``: pooled images ``x`` (N, 60, 80) uint16 (2x2 sums),
-    ``cmd``, ``subgoal``, ``building``, ``kind``, ``episode``, ``step`` and ``stack`` (N, frames): row
-    indices into ``x`` of each frame's stack (itself first)."""
+    ``cmd``, ``subgoal``, ``building``, ``kind``, ``episode``, ``step``, ``dagger`` (from a
+    :func:`dagger` dataset) and ``stack`` (N, frames): row indices into ``x`` of each frame's stack
+    (itself first)."""
     from agent.models import pool_sum_u16
     from sim.dataset import load_shard, shard_paths
     parts, base = [], 0
     for folder in datasets(data):
+        is_dagger = json.loads((folder / "manifest.json").read_text()).get("kind") == "dagger"
         paths = shard_paths(folder, behaviors_of(family))
         for path in paths[:max_shards] if max_shards else paths:
             s = load_shard(path, FIELDS)
@@ -106,7 +109,7 @@ def load_family(data: str | Path, family: str, frames: int, stride: int,
             parts.append({"x": pool_sum_u16(s["gray"]), "cmd": s["cmd"].astype(np.float32),
                           "subgoal": s["subgoal"].astype(np.float32), "building": s["building"],
                           "kind": s["kind"], "episode": s["episode"] + 0, "step": s["step"],
-                          "stack": stack + base})
+                          "stack": stack + base, "dagger": np.full(n, is_dagger)})
             base += n
     if not parts:
         raise BehavenavError(f"no {family!r} frames ({' '.join(behaviors_of(family))}) in --data {data}")
@@ -212,6 +215,8 @@ def train(model: str, data: str | Path, out: str | Path, epochs: int | None = No
     d = load_family(data, model, frames, stride, max_shards)
     tr_mask, va_mask = split_buildings(d["building"])
     tr, va = np.flatnonzero(tr_mask), np.flatnonzero(va_mask)
+    # DAgger frames (states the learned policy visits) are few: each is seen DAGGER_REPEAT times an epoch
+    tr = np.concatenate([tr] + [tr[d["dagger"][tr]]] * (DAGGER_REPEAT - 1))
     load_s = time.perf_counter() - t0
 
     torch.manual_seed(seed)
@@ -265,6 +270,7 @@ def train(model: str, data: str | Path, out: str | Path, epochs: int | None = No
         "optimizer": "Adam, cosine decay", "loss": "MSE of (vx/MAX_VX, vy/MAX_VY, omega/MAX_OMEGA)",
         "image_mean": mean, "image_std": std,
         "train_frames": int(len(tr)), "val_frames": int(len(va)),
+        "dagger_frames": int(d["dagger"].sum()), "dagger_repeat": DAGGER_REPEAT,
         "train_buildings": sorted(int(b) for b in np.unique(d["building"][tr])),
         "val_buildings": sorted(int(b) for b in np.unique(d["building"][va])),
         "train_loss": hist_train, "val_loss": hist_val, "val": val_reports[best_epoch],
