@@ -666,7 +666,7 @@ def train_lmpd(data, out, epochs: int | None, seed: int, arch: dict | None = Non
         sched.step()
         losses.append(float(ce.detach()))
         bar.update(1)
-        bar.set_postfix(ce=f"{np.mean(losses[-20:]):.3f}", obj=f"{float(bce.detach()):.3f}", cls=f"{float(cls):.2f}",
+        bar.set_postfix(ce=f"{np.mean(losses[-20:]):.3f}", obj=f"{float(bce.detach()):.3f}", cls=f"{float(cls.detach() if torch.is_tensor(cls) else cls):.2f}",
                         scale=f"{float(net.log_scale.detach().exp()):.1f}", unk=f"{float(net.unknown.detach()):.1f}")
         if (step + 1) % steps_per_epoch == 0 or step + 1 == steps:
             v = evaluate_lmpd_buildings(net, val_b)
