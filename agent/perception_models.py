@@ -20,9 +20,9 @@
   place written from more views does not score higher just for that (with m views per place, as in the
   paper, the two differ by the constant m, which ``scale`` absorbs); and with ``pool="weighted"`` (the
   default) each region's cosine is weighted by sigmoid(objectness), so the ~78 regions of wall and
-  floor around a picture add ~0 instead of noise (``pool="sum"`` is the paper's plain sum; trained
-  from scratch on our data it stalled at 5% validation accuracy after 400 steps, where the weighted sum
-  learns -- see the report).
+  floor around a picture add ~0 instead of noise (``pool="sum"`` is the paper's plain sum: with a
+  backbone trained from scratch the background cosines drown the picture's; in our first runs it
+  stalled at ~5% validation accuracy, and a control with the box's region alone learned in 30 steps).
   A 1x1 ``objectness`` head (trained with the landmark boxes) says which region holds a picture, so a
   memory can be written from views without boxes: the key is taken at the most picture-like region
   (the paper takes "the image region that most overlaps the landmark", known during training).

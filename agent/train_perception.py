@@ -21,12 +21,15 @@ set of designs that depends on its split: training buildings only from ``TRAIN_D
 validation and evaluation buildings only from ``HELD_OUT_DESIGNS`` (design % 5 == 0), so what the memory
 recognises at validation and evaluation are pictures that the network never saw.  Labels (place type, the most visible landmark, its pixels and box) are ground truth.
 
-Training: ``pd`` is plain supervised classification (Adam, class-balanced loss, horizontal flips);
-``lmpd`` is trained *episodically*, the way it is used: each step picks a training building, writes the
-keys of most of its pictures from two tour views each (the paper: the region that most overlaps the
-picture), keeps the others unwritten, and asks queries (views of written pictures, of unwritten ones,
-and views without a picture) to pick the right place or "unknown" through the softmax with the
-constant unknown score.
+Training: ``pd`` is plain supervised classification (Adam, class-balanced loss, horizontal flips) on
+the *navigation views* (:func:`navigation_view`) among all rendered views; ``lmpd`` is trained
+*episodically*, the way it is used: each step picks a training building, writes the keys of most of
+its pictures (up to 12) from one tour view each (the paper: the region that most overlaps the picture),
+keeps the others unwritten, and asks 24 queries (views of written pictures, of unwritten ones, and
+views without a picture) to pick the right place or "unknown" through the softmax with the constant
+unknown score.  Two helpers make it learn in minutes on a CPU: the region weights (objectness) are
+teacher-forced from the boxes for the first 40% of the steps, and an auxiliary linear head (training
+only, not saved) classifies the design at the picture's region among all designs.
 """
 from __future__ import annotations
 
