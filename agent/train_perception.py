@@ -67,7 +67,7 @@ MIN_AHEAD = 1.0          # m of free view straight ahead for a place view
 MIN_LANDMARK_PX = 100    # a picture this large (pixels) "is in the image" (datagen's landmark_min_pixels)
 OFFICES = 16             # offices per building (datagen's default)
 
-DEFAULT_EPOCHS = {"pd": 10, "lmpd": 5}
+DEFAULT_EPOCHS = {"pd": 10, "lmpd": 8}   # the shipped weights
 
 
 # =========================================================================================== buildings
