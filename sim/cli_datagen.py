@@ -47,6 +47,11 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--overwrite", action="store_true", help="replace a dataset of other parameters in DIR")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--show", metavar="DIR", help="print DIR's summary and write DIR/contact_sheet.png")
+    p.add_argument("--perception", action="store_true",
+                   help="instead of behavior episodes, render targeted views for pd and lmpd: place views and "
+                        "landmark views of --maps training buildings (+ a tenth as validation) into --out")
+    p.add_argument("--place-views", type=int, default=60, metavar="K",
+                   help="with --perception: place-type views per building (default 60)")
     p.set_defaults(func=run)
 
     def error(message: str):
@@ -70,6 +75,16 @@ def _behaviors(text: str) -> tuple[str, ...]:
 def run(args: argparse.Namespace) -> int:
     if args.show:
         return show(args.show)
+    if args.perception:
+        if args.out is None:
+            raise BehavenavError("--perception needs --out DIR")
+        if args.maps < 1 or args.place_views < 1 or args.workers < 1:
+            raise BehavenavError("--maps, --place-views and --workers must be >= 1")
+        from agent.train_perception import make_perception_data
+        path = make_perception_data(args.out, buildings=args.maps, seed=args.seed, offices=args.offices,
+                                    workers=args.workers, place_views=args.place_views, progress=not args.quiet)
+        print(f"perception views of {args.maps} buildings in {args.out} (manifest {path})")
+        return 0
     if args.behavior is None or args.episodes is None or args.out is None:
         raise BehavenavError("give --behavior, --episodes and --out (or --show DIR)")
     from sim.datagen import DatagenConfig, generate_dataset
