@@ -1,0 +1,84 @@
+"""Guided presentation: a person's tour as directions -> the building's behavioral graph."""
+from pathlib import Path
+
+import pytest
+
+from agent.errors import BehavenavError
+from agent.ground_truth import behavioral_graph
+from agent.graph_score import score_graph
+from agent.guided import GraphRecorder, guided_graph, load_tour, parse_statement, tour_of
+from sim.floorplan import generate
+
+SAMPLE = Path(__file__).resolve().parents[2] / "transcripts" / "tours" / "seed3_8offices.txt"
+
+
+def test_sample_tour_gives_the_whole_graph():
+    graph, conflicts = load_tour(SAMPLE)
+    s = score_graph(graph, behavioral_graph(generate(3, 8)))
+    assert conflicts == []
+    assert (s["precision"], s["recall"]) == (1.0, 1.0)
+    assert s["duplicate_places"] == [] and s["spurious_places"] == []
+
+
+@pytest.mark.parametrize("seed", [0, 7])
+def test_complete_tour_of_any_building(seed):
+    truth = behavioral_graph(generate(seed, 16))
+    graph, conflicts = guided_graph(tour_of(truth, "O1"))
+    s = score_graph(graph, truth)
+    assert conflicts == [] and (s["precision"], s["recall"]) == (1.0, 1.0)
+
+
+def test_statements():
+    assert parse_statement("exit the room to your left").behavior == "ool"
+    st = parse_statement("follow the corridor to office 2 on the left and office 3 on the right")
+    assert st.behavior == "cf" and st.doors == (("O2", "left"), ("O3", "right"))
+    assert parse_statement("follow the corridor to hall 1 from the south").arrival == ("hall", "1", "s")
+    assert parse_statement("cross the hall and take the exit on the right").behavior == "chr"
+    assert parse_statement("cross the hall").behavior == "chs"
+    assert parse_statement("go straight through the junction").behavior == "ccc"
+    assert parse_statement("enter office 4 on the right").name == "O4"
+    assert parse_statement("this is office 5").name == "O5"
+
+
+def test_a_short_tour_by_hand():
+    text = """you are in office 1
+    leave the office to the right        # O1 is now on the robot's right
+    follow the corridor to office 2 on the right
+    enter the office on the right
+    this is office 2
+    leave the office to the left
+    enter office 2 on the left
+    """
+    g, conflicts = guided_graph(text)
+    assert conflicts == []
+    assert g.number_of_nodes() == 5 and g.number_of_edges() == 5
+    assert g.has_edge("O1", "door-O1-right") and g.edges["O1", "door-O1-right"]["behavior"] == "oor"
+    # leaving O2 to the right comes back to the door point it was entered from
+    door = next(v for _, v, b in g.out_edges("door-O1-right", data="behavior") if b == "cf")
+    assert g.edges[door, "O2"]["behavior"] == "ior"
+    assert g.edges["door-O2-left", "O2"]["behavior"] == "iol"
+
+
+def test_recorder_merges_by_determinism():
+    rec = GraphRecorder()
+    a = rec.place("J1s", "junction", place="J1s")
+    s1 = rec.add(a, "ccl", rec.anonymous("point", "start"))
+    d = rec.door({"O4": "left"})
+    rec.add(s1, "cf", d)
+    b = rec.place("J1e", "junction", place="J1e")
+    s2 = rec.add(b, "ccc", rec.anonymous("point", "start"))
+    rec.add(s2, "cf", d)                              # one cf predecessor: s2 is s1
+    assert rec.resolve(s2) == rec.resolve(s1)
+    assert rec.graph.number_of_nodes() == 4 and rec.conflicts == []
+
+
+@pytest.mark.parametrize("bad, why", [
+    ("you are in office 1\nfly to the moon", "cannot parse"),
+    ("leave the office to the right", "starts by naming"),
+    ("you are in office 1\nfollow the corridor to office 2 on the left", "not in a corridor but in an office"),
+    ("you are in office 1\nleave the office to the left\nfollow the corridor to office two on top", "cannot read the doors"),
+])
+def test_errors_name_the_line(bad, why):
+    with pytest.raises(BehavenavError, match=why) as e:
+        guided_graph(bad)
+    assert "<tour>:" in str(e.value)
