@@ -50,6 +50,11 @@ EXIT_ACROSS = 30  # "exit the room" with nothing else: the door across is the on
 LEAVE_AGAIN = 40  # a turn read as leaving the place just entered
 ARRIVED_TURN = 60  # ... or as a remark about it ("on your right, just past the sink")
 ANY_SIDE = 10  # an ordinal that fits only when doors on both sides are counted
+#: A door placed by a landmark ("the door on the left after the sofa") cannot be counted: the graph
+#: does not know where the sofa is.  People name a landmark when a door is too far along to count,
+#: and on train (tune and check alike) the farthest door of the stretch before the next junction is
+#: the one meant about twice as often as the nearest: each door nearer than that costs this much.
+LANDMARK_NEARER = 10
 
 _BENDS = ("ccl", "ccr", "chl", "chr")
 _SIDE_DOOR = {"left": ("iol",), "right": ("ior",), None: ("iol", "ior")}
@@ -385,7 +390,9 @@ def _enter(step: Enter, gi: GraphIndex, node: str, back, start: str) -> list[Seg
     for want, off in ((side, 0), ("left" if side == "right" else "right", SIDE_OFF)):
         if off and (side is None or match is None):
             break
-        for i, b, t, count in _numbered(gi, chain, want, back, start):
+        doors = _numbered(gi, chain, want, back, start)
+        stretch = _stretch(chain, doors)
+        for i, b, t, count in doors:
             n = count.same
             if match is not None and t not in match:
                 continue
@@ -393,10 +400,22 @@ def _enter(step: Enter, gi: GraphIndex, node: str, back, start: str) -> list[Seg
             pen = off + cost * pass_pen // PASS + _place_pen(gi, match, t)
             if step.ordinal is not None:
                 pen += _ordinal_penalty(step.ordinal, count)
-            elif match is None:
-                pen += LATER_DOOR * (n - 1)
+            elif step.landmark or match is None:
+                pen += _uncounted(n, stretch, step.landmark)
             segs.append(Segment(edges + ((x, b, t),), t, b, pen))
     return segs
+
+
+def _stretch(chain, doors) -> int:
+    """How many of ``doors`` (from :func:`_numbered`) lie before the chain's first junction."""
+    return sum(1 for i, *_ in doors if chain[i][2] == 0)
+
+
+def _uncounted(n: int, stretch: int, landmark: bool) -> int:
+    """The cost of taking the ``n``-th door when the words give no count: the nearest fits "the door
+    on the left" best; a door placed by a landmark is more likely the last before the junction
+    (``stretch`` doors in all)."""
+    return LANDMARK_NEARER * abs(stretch - n) if landmark else LATER_DOOR * (n - 1)
 
 
 def _place_pen(gi: GraphIndex, match: Optional[dict[str, float]], t: str) -> int:

@@ -16,6 +16,17 @@ Where = Literal["end", "junction", "hall"]
 LAST = -1
 
 
+class Next(int):
+    """The ordinal of "the next door": 1, counted from wherever the words last placed you - which
+    may be a landmark the graph does not know ("after the sofa, the next door on the left")."""
+
+    def __repr__(self) -> str:
+        return "Next(1)"
+
+
+NEXT = Next(1)
+
+
 @dataclass(frozen=True)
 class PlaceRef:
     """A place as a person names it: ``office 3`` -> kind office, number 3; ``the kitchen`` -> kind only."""
@@ -63,6 +74,7 @@ class Follow:
     doors: Optional[int] = None
     hall: Optional[PlaceRef] = None
     text: str = ""
+    landmark: bool = False  # "until you pass the window": a bound the graph cannot see
 
 
 @dataclass(frozen=True)
@@ -74,6 +86,9 @@ class Enter:
     ordinal: Optional[int] = None
     place: Optional[PlaceRef] = None
     text: str = ""
+    #: placed by a landmark ("the door on the left after the sofa", "just before the fridge") rather
+    #: than counted: the graph does not know landmarks, so the door is somewhere along the way
+    landmark: bool = False
 
 
 @dataclass(frozen=True)

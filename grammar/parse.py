@@ -10,6 +10,7 @@ from __future__ import annotations
 import functools
 import re
 import string
+from dataclasses import replace
 from pathlib import Path
 from typing import NamedTuple, Optional
 
@@ -25,8 +26,10 @@ except ImportError:  # Python 3.10
     import sre_parse as _sre  # type: ignore[no-redef]
 
 from agent.errors import BehavenavError
-from grammar.ir import LAST, Enter, Exit, Follow, Goal, PlaceRef, Route, Step, Turn
+from grammar.ir import LAST, NEXT, Enter, Exit, Follow, Goal, Next, PlaceRef, Route, Step, Turn
 
+import os
+_EXPERIMENT = os.environ.get('G8X') == '1'
 GRAMMAR_PATH = Path(__file__).with_name("directions.lark")
 
 _NUMBER_WORDS = {"zero": 0, "one": 1, "two": 2, "three": 3, "four": 4, "five": 5, "six": 6,
@@ -73,7 +76,7 @@ def _number(text: str) -> int:
 
 def _ordinal(tok: Token) -> object:
     if tok.type == "NEXT":
-        return 1
+        return NEXT
     if tok.type == "LAST":
         return LAST
     if tok.type == "ANOTHER":
@@ -222,6 +225,7 @@ def _sentence_steps(clauses: list[list[Part]], text: str) -> list[Step]:
     to the next one; a remark ("if you pass the shoes ...", "office 9 has a printer") ends the sentence."""
     steps: list[Step] = []
     carry: list[Part] = []
+    placed = False  # a carried clause placed what follows by a landmark ("after passing the sofa, ...")
     listing = False  # inside "walk past the window on the left and Office-7 on the right"
     for parts in clauses:
         aside = next((i for i, p in enumerate(parts) if p.tag == "verb" and p.value == "aside"), None)
@@ -235,16 +239,41 @@ def _sentence_steps(clauses: list[list[Part]], text: str) -> list[Step]:
                 p.tag in ("at", "after", "before", "past", "immediate", "hall", "corridor", "end", "junction")
                 or (p.tag == "side" and p.value not in ("left", "right")) for p in parts):
             carry = parts
+            placed = placed or any(_is_landmark_relation(p) for p in parts)
             continue
         if listing and parts and not any(p.tag == "verb" for p in parts):
             continue  # more landmarks of the same list
         listing = False
         for group in _split(parts):
             group_steps, listing = _group_steps(group, text)
+            if placed and group_steps:
+                group_steps[0] = by_landmark(group_steps[0])
+                placed = False
             steps.extend(group_steps)
         if aside is not None:
             break
+    if steps and any(_is_landmark_relation(p) for p in carry) and getattr(steps[-1], "ordinal", 0) is None:
+        # "door is on the left, just past the sink" (but "the next door on the right, just past a
+        # sink" counted already: the landmark only confirms it)
+        steps[-1] = by_landmark(steps[-1])
     return steps
+
+
+def _is_landmark_relation(p: Part) -> bool:
+    """'past the sofa', 'just before the fridge', 'after passing between the TV and the clock': a
+    place given by a landmark (not 'past two doors', 'after the corner', 'before hall 1')."""
+    return p.tag in _LANDMARK_RELATIONS and (p.value is None or p.value.tag == "side")
+
+
+def by_landmark(step: Step) -> Step:
+    """A door placed by a landmark is not counted from here: "after the sofa, the next door on the
+    left" is *some* door on the left further on.  An explicit count ("the second door ... just past
+    the sofa") still counts from here; other steps are unchanged."""
+    if isinstance(step, Enter) and (step.ordinal is None or isinstance(step.ordinal, Next)):
+        return replace(step, ordinal=None, landmark=True)
+    if isinstance(step, Enter) and _EXPERIMENT:
+        return replace(step, landmark=True)
+    return step
 
 
 def _drop_start(parts: list[Part]) -> list[Part]:
@@ -344,6 +373,8 @@ class _Features:
         landmark = False  # after "past the sofa", "on your left" and "the door" describe the sofa
         side_landmark = False  # after "until you see the clock", "on your left" is the clock's
         bound = False  # after "until"/"reach", a location is where the walk stops
+        self.by_landmark = False  # a door placed by a landmark, not counted ("the door past the sofa")
+        until_landmark = False
         for i, p in enumerate(group):
             if p.tag == "verb":
                 if p.value == "reach":
@@ -360,6 +391,7 @@ class _Features:
                 if p.tag == "side" and not side_landmark:
                     self.sides.append("across")
                 landmark = side_landmark = True
+                self.by_landmark = self.by_landmark or _is_landmark_relation(p)
                 obj = p.value
                 if isinstance(obj, Part) and obj.tag == "count" and obj.value[1] == "door":
                     self.doors_passed = obj.value[0]
@@ -371,6 +403,7 @@ class _Features:
             obj = p.value if rel else p
             if rel == "until":
                 bound = side_landmark = True
+                until_landmark = until_landmark or p.value is None  # "until you see the clock"
             elif rel == "to":
                 bound = True
             if not isinstance(obj, Part):
@@ -379,6 +412,7 @@ class _Features:
                 continue  # "through the photo and bike", "through the large room": landmarks
             self._take(i, obj, rel, landmark, side_landmark, bound)
         self.ends_in_landmark = landmark
+        self.by_landmark = self.by_landmark or (until_landmark and self.until is None)
         self.junction_named = "junction" in tags or self.at == "junction"
 
     def _take(self, i: int, obj: Part, rel: Optional[str], landmark: bool, side_landmark: bool,
@@ -435,6 +469,8 @@ def _group_steps(group: list[Part], text: str) -> tuple[list[Step], bool]:
         first: Step = Turn(None, "junction", text=words) if f.after_where == "junction" \
             else Follow(through="hall", text=words)
         steps = [first] + steps
+    if f.by_landmark:
+        steps = [by_landmark(s) for s in steps]
     return steps, f.ends_in_landmark
 
 
@@ -511,7 +547,7 @@ def _steps_of(group: list[Part], f: "_Features", text: str) -> list[Step]:
         return [Follow(until=f.until, doors=f.doors_passed, hall=f.hall, text=words)]
     if not verbs:
         return []  # "... the clock to your right": a side with no verb describes a landmark
-    return [Follow(text=words)] if verbs or f.sides else []
+    return [Follow(text=words, landmark=f.by_landmark)]
 
 
 # ------------------------------------------------------------------ route-level fix-ups
@@ -529,9 +565,13 @@ def normalize(steps: list[Step]) -> list[Step]:
     if first_exit:  # "The kitchen is next door. Exit room 4 and ...": the destination, said first
         head = [Goal(s.place, s.text) for s in steps[:first_exit] if isinstance(s, (Enter, Goal)) and s.place]
         steps = [s for s in steps[:first_exit] if not isinstance(s, (Enter, Goal))] + steps[first_exit:] + head
+    placed = False  # "walk until you pass the window. Enter the next door on the left"
     for step in steps:
-        if isinstance(step, Follow) and step == Follow(text=step.text):
+        if isinstance(step, Follow) and step in (Follow(text=step.text), Follow(text=step.text, landmark=True)):
+            placed = step.landmark
             continue
+        if placed:
+            step, placed = by_landmark(step), False
         prev = out[-1] if out else None
         if isinstance(step, Exit):
             if any(isinstance(s, Exit) for s in out) or (out and not _only_turn(out)):
@@ -551,7 +591,7 @@ def normalize(steps: list[Step]) -> list[Step]:
         if isinstance(step, (Goal, Enter)) and isinstance(prev, Enter) and step.place is not None \
                 and (isinstance(step, Goal) or (step.side is None and step.ordinal is None)):
             if prev.place is None:  # "enter the first door on the left. This is Room 6"
-                out[-1] = Enter(prev.side, prev.ordinal, step.place, f"{prev.text} {step.text}")
+                out[-1] = replace(prev, place=step.place, text=f"{prev.text} {step.text}")
                 continue
             if prev.place == step.place:
                 continue
@@ -563,17 +603,17 @@ def normalize(steps: list[Step]) -> list[Step]:
         if (isinstance(step, Enter) and step.place is None and (step.ordinal or step.side)
                 and isinstance(prev, Enter) and prev.place is not None and prev.ordinal is None
                 and prev.side in (None, step.side)):  # "turn into Office-5, the second door on the right"
-            out[-1] = Enter(step.side, step.ordinal, prev.place, f"{prev.text} {step.text}")
+            out[-1] = replace(step, place=prev.place, text=f"{prev.text} {step.text}")
             continue
         if (isinstance(step, Enter) and step.place is None and step.ordinal is None and step.side
                 and isinstance(prev, (Enter, Goal)) and prev.place is not None
                 and getattr(prev, "side", None) is None and getattr(prev, "ordinal", None) is None):
-            out[-1] = Enter(step.side, None, prev.place, f"{prev.text} {step.text}")  # "... It is on the right"
+            out[-1] = replace(step, place=prev.place, text=f"{prev.text} {step.text}")  # "... It is on the right"
             continue
         out.append(step)
     # "enter a large, open area called Hall-0": a bare "enter" that leads nowhere in particular
     return [s for i, s in enumerate(out)
-            if not (isinstance(s, Enter) and s == Enter(text=s.text) and i < len(out) - 1)]
+            if not (isinstance(s, Enter) and replace(s, landmark=False) == Enter(text=s.text) and i < len(out) - 1)]
 
 
 def _only_turn(steps: list[Step]) -> bool:

@@ -69,6 +69,22 @@ def _to_named(found: Grounding, gi: GraphIndex, start: str, target: str, notes: 
     return Grounding(list(path), target, found.penalty, [], [], False, [], trace)
 
 
+def _through_a_room(found: Grounding, gi: GraphIndex, start: str, notes: list) -> Grounding:
+    """A walk that goes into a room and out again on the way ("walk across the hall ... the door
+    will be in front of you" read as across, back, across) is not what anyone describes: people give
+    directions along the short way.  Keep where the walk ends; take the shortest way there."""
+    path = gi.paths_from(start).get(found.goal) if found.goal is not None else None
+    inner = [v for _, _, v in found.edges[:-1]]
+    if path is None or len(path) >= len(found.edges) or not any(gi.is_place(v) for v in inner):
+        return found
+    notes.append(f"the walk that fits the words goes through {', '.join(v for v in inner if gi.is_place(v))} "
+                 f"on the way: took the shortest way to {found.goal} instead")
+    trace = found.trace + [{"phrase": "(no detours through rooms)", "from": start, "to": found.goal,
+                            "how": "shortest way", "plan": [list(e) for e in path]}]
+    return Grounding(list(path), found.goal, found.penalty, found.skipped, found.unasked, found.ambiguous,
+                     found.alternatives, trace)
+
+
 def translate(text: str, graph: Union[nx.DiGraph, GraphIndex], start: str, *, explain: bool = False) -> dict:
     """English -> ``{"instruction", "plan", "goal", "error", "ambiguous", "notes"}`` (+ ``ir``, ``trace``).
 
@@ -114,6 +130,7 @@ def translate(text: str, graph: Union[nx.DiGraph, GraphIndex], start: str, *, ex
     elif not named and (bad := _impossible(found, route)):
         result["error"] = bad
     else:
+        found = _through_a_room(found, gi, start, notes)
         result["plan"] = [list(e) for e in found.edges]
         result["goal"] = found.goal
         result["ambiguous"] = found.ambiguous

@@ -160,3 +160,24 @@ def test_a_turn_after_entering_is_not_a_way_out_again(building):
     behaviors, goal = plan_of(building, "O1", "exit right and enter the second door on the left. "
                                               "Turn right, you are there")
     assert goal == "O3" and behaviors[-1] == "iol"
+
+
+def test_a_door_placed_by_a_landmark_is_further_along(building):
+    """The graph has no sofa; a door placed by one is the last of the row before the junction
+    (O3 of O2, O3 on the left), where the uncounted 'door on the left' is the nearest (O2)."""
+    assert plan_of(building, "O1", "exit right and enter the door on the left")[1] == "O2"
+    assert plan_of(building, "O1", "exit right and enter the door on the left after the sofa") == \
+        (["oor", "cf", "cf", "iol"], "O3")
+    assert plan_of(building, "O1", "exit right. walk until you pass the plant. enter the next door "
+                                   "on the left")[1] == "O3"
+    # an explicit count is still counted from here
+    assert plan_of(building, "O1", "exit right and enter the first door on the left after the sofa")[1] == "O2"
+
+
+def test_no_detour_through_a_room(building):
+    """Read phrase by phrase, 'exit ... walk across ... the door in front of you' goes O3-O4-O3-O4;
+    nobody describes that: the plan is the shortest way to where the words end."""
+    out = translate("Exit the office. Walk across the hall. The door will be directly in front of you.",
+                    building, "O3")
+    assert out["plan"] == [["O3", "oio", "O4"]] and out["goal"] == "O4"
+    assert any("shortest way" in note for note in out["notes"])

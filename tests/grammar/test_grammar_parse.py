@@ -94,7 +94,8 @@ def test_landmarks_are_not_turns():
     steps = parse("Exit and go left. Walk past the photo on your left and the sofa on your right, "
                   "then turn right into Office-4.").steps
     assert [type(s) for s in steps] == [Exit, Enter]
-    assert steps[1] == Enter("right", None, PlaceRef("office", "4"), steps[1].text)
+    # ... though the photo and the sofa place the door (see test_doors_placed_by_a_landmark)
+    assert steps[1] == Enter("right", None, PlaceRef("office", "4"), steps[1].text, landmark=True)
 
 
 def test_right_as_in_just():
@@ -120,3 +121,24 @@ def test_the_parser_is_lalr_and_compiled_once():
     assert parser().options.parser == "lalr"
     tree = parse_tree("exit the office and take a left")
     assert tree.data == "start"
+
+
+def test_doors_placed_by_a_landmark():
+    """'after passing the printer, the next door' is counted from the printer, which the graph does
+    not know: the door is marked as placed by a landmark, with no count from here."""
+    (step,) = parse("After passing the printer on your left, enter the next door on your right.").steps
+    assert (step.side, step.ordinal, step.landmark) == ("right", None, True)
+    steps = parse("Walk down the corridor until you pass a window on your left. "
+                  "Enter through the next door on your left.").steps
+    assert [(type(s), s.side, s.ordinal, s.landmark) for s in steps] == [(Enter, "left", None, True)]
+    (step,) = parse("exit to the left, door is on the left between the clock and table").steps[1:]
+    assert (step.side, step.landmark) == ("left", True)
+
+
+def test_a_count_or_a_confirming_landmark_still_counts_from_here():
+    (step,) = parse("Enter the second door on your left after you pass the dustbin.").steps
+    assert (step.ordinal, step.landmark) == (2, False)
+    (step,) = parse("enter the next door on the right, just past a sink").steps
+    assert (step.ordinal, step.landmark) == (1, False)
+    (step,) = parse("go into the door on the left").steps
+    assert step.landmark is False
