@@ -28,8 +28,6 @@ except ImportError:  # Python 3.10
 from agent.errors import BehavenavError
 from grammar.ir import LAST, NEXT, Enter, Exit, Follow, Goal, Next, PlaceRef, Route, Step, Turn
 
-import os
-_EXPERIMENT = os.environ.get('G8X') == '1'
 GRAMMAR_PATH = Path(__file__).with_name("directions.lark")
 
 _NUMBER_WORDS = {"zero": 0, "one": 1, "two": 2, "three": 3, "four": 4, "five": 5, "six": 6,
@@ -271,8 +269,6 @@ def by_landmark(step: Step) -> Step:
     the sofa") still counts from here; other steps are unchanged."""
     if isinstance(step, Enter) and (step.ordinal is None or isinstance(step.ordinal, Next)):
         return replace(step, ordinal=None, landmark=True)
-    if isinstance(step, Enter) and _EXPERIMENT:
-        return replace(step, landmark=True)
     return step
 
 
