@@ -20,6 +20,7 @@ COMMANDS: dict[str, str] = {
     "datagen": "sim.cli_datagen",
     "train": "agent.cli_train",
     "eval": "agent.cli_eval",
+    "go": "agent.cli_go",
 }
 
 _HELP = {
@@ -29,6 +30,7 @@ _HELP = {
     "datagen": "record expert demonstrations of the behaviors into a sharded dataset",
     "train": "train behaviors and perception models from a dataset",
     "eval": "evaluate behaviors, perception or missions on unseen buildings",
+    "go": "plan a mission between two places and execute it by vision",
 }
 
 

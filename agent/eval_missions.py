@@ -1,0 +1,239 @@
+"""``behavenav eval missions``: the paper's Table 3, vision-only missions on unseen buildings.
+
+``--maps M`` evaluation buildings (``building_seed('eval', i)``, never used for training) with their
+pictures redrawn from the held-out landmark designs (as ``eval perception`` does: the memory must
+recognise designs the lmpd network never saw), ``--missions K`` missions each between two random
+offices, from a random pose in the start office (deterministic in ``--seed``).  Each building gets one
+guided tour (:func:`sim.tour.build_memory`) that writes its landmark memory, then the missions run with
+:func:`agent.missions.run_mission`.  A mission succeeds when the robot really stands in the goal office
+at the end.  Buildings are independent: ``--workers`` processes (spawn) or Ray tasks (``--ray``).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing as mp
+import os
+import re
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from agent.errors import BehavenavError
+
+OFFICES = 16
+PAPER = {"success": 81.2, "mean_activations": 8.3}
+
+
+def register(subparsers) -> argparse.ArgumentParser:
+    p = subparsers.add_parser("missions", help="vision-only missions between random offices on eval buildings (Table 3)",
+                              description=__doc__.split("\n\n")[0])
+    p.add_argument("--maps", type=int, default=10, metavar="M", help="evaluation buildings (default 10)")
+    p.add_argument("--missions", type=int, default=5, metavar="K", help="missions per building (default 5)")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the missions (default 0)")
+    p.add_argument("--offices", type=int, default=OFFICES, metavar="N", help=f"offices per building (default {OFFICES})")
+    p.add_argument("--workers", type=int, default=1, metavar="W", help="worker processes (default 1)")
+    p.add_argument("--ray", default=None, metavar="ADDR", help="run buildings as Ray tasks: a cluster address, or 'local'")
+    p.add_argument("--weights", default=None, metavar="DIR", help="folder of behavior weight files (default: shipped)")
+    p.add_argument("--json", default=None, metavar="PATH", help="write the report as JSON here")
+    p.add_argument("--png-dir", default=None, metavar="DIR", help="write a map PNG of every failed mission here")
+    p.add_argument("--no-replan", action="store_true", help="do not re-localise and re-plan (the paper's executor)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+    return p
+
+
+def mission_jobs(maps: int, missions: int, seed: int, offices: int) -> list[dict]:
+    """One job per building: its seed and its missions (start, goal, start-pose seed), fixed by ``seed``."""
+    from sim.floorplan import generate
+    from sim.splits import building_seed
+    jobs = []
+    for i in range(maps):
+        bseed = building_seed("eval", i)
+        ids = [o.id for o in generate(bseed, offices).offices]
+        rng = np.random.default_rng([seed, bseed])
+        ms = []
+        for k in range(missions):
+            a, b = rng.choice(len(ids), size=2, replace=False)
+            ms.append({"index": k, "start": ids[int(a)], "goal": ids[int(b)], "pose_seed": int(rng.integers(2 ** 31))})
+        jobs.append({"building": bseed, "map": i, "offices": offices, "missions": ms})
+    return jobs
+
+
+def failure_cause(failure: str | None) -> str | None:
+    """A failure text without place names, so that causes can be counted."""
+    if failure is None:
+        return None
+    return re.sub(r"\s+", " ", re.sub(r"\b(?:EO|O|C|J|H)\d+[a-z]?\b", "", failure)).replace(" ,", ",").strip()
+
+
+def run_building(job: dict, weights=None, png_dir: str | None = None, replan: bool = True) -> list[dict]:
+    """All missions of one building in one World; one result dict per mission."""
+    import torch
+    from agent.ground_truth import behavioral_graph
+    from agent.missions import build_memory, run_mission
+    from agent.planner import activations, plan_route
+    from agent.train_perception import perception_building
+    from sim.locate import office_start_pose
+    from sim.world import World
+    torch.set_num_threads(1)
+    plan = perception_building(job["building"], "eval", job["offices"])
+    graph = behavioral_graph(plan)
+    out = []
+    with World(plan) as world:
+        t0 = time.perf_counter()
+        memory = build_memory(world, graph, seed=job["building"])
+        tour_s = time.perf_counter() - t0
+        for m in job["missions"]:
+            route = plan_route(graph, m["start"], m["goal"])
+            t0 = time.perf_counter()
+            r = run_mission(world, graph, route, start_place=m["start"], memory=memory, weights=weights, replan=replan,
+                            start_pose=office_start_pose(plan, m["start"], m["pose_seed"]))
+            secs = time.perf_counter() - t0
+            rec = {"map": job["map"], "building": job["building"], **m, "success": r.success,
+                   "failure": r.failure, "cause": failure_cause(r.failure), "true_place": r.true_place,
+                   "believed_place": r.believed_place, "planned_activations": activations(route),
+                   "activations": len(r.activations), "steps": r.steps, "replans": r.replans, "seconds": round(secs, 2),
+                   "tour_seconds": round(tour_s, 2),
+                   "ended": [[a.behavior, a.steps, a.ended_by, a.ok] for a in r.activations]}
+            if png_dir and not r.success:
+                from agent.graph import format_triplet
+                from sim.map_png import save_map_png
+                path = Path(png_dir) / f"map{job['map']:03d}-mission{m['index']:02d}.png"
+                last = r.activations[-1] if r.activations else None
+                title = (f"eval map {job['map']} (seed {job['building']}): {m['start']} -> {m['goal']}: {r.failure}; "
+                         f"really at {r.true_place}" + (f"; last {last.behavior} {format_triplet(last.triplets[0])}.." if last else ""))
+                path.parent.mkdir(parents=True, exist_ok=True)
+                save_map_png(plan, path, graph=graph, trajectory=r.trajectory, title=title)
+                rec["png"] = str(path)
+            out.append(rec)
+    return out
+
+
+def _building_task(args) -> list[dict]:
+    job, weights, png_dir, replan = args
+    return run_building(job, weights, png_dir, replan)
+
+
+def _ray_results(tasks, workers: int, address: str):
+    try:
+        import ray
+    except ImportError:
+        raise BehavenavError("--ray needs Ray: pip install ray") from None
+    repo = os.pathsep.join(filter(None, [str(Path(__file__).resolve().parents[1]), os.environ.get("PYTHONPATH")]))
+    local = address == "local"
+    started = not ray.is_initialized()
+    if started:
+        try:
+            ray.init(address=None if local else address, num_cpus=workers if local else None, include_dashboard=False,
+                     log_to_driver=False, runtime_env={"env_vars": {"PYTHONPATH": repo}} if local else None)
+        except Exception as exc:
+            raise BehavenavError(f"cannot start/connect Ray at {address!r}: {exc}".splitlines()[0]) from None
+    remote = ray.remote(num_cpus=1, max_retries=1)(_building_task)
+    pending = [remote.remote(t) for t in tasks]
+    try:
+        while pending:
+            ready, pending = ray.wait(pending, num_returns=1)
+            yield ray.get(ready[0])
+    finally:
+        for ref in pending:
+            ray.cancel(ref, force=True)
+        if started:
+            ray.shutdown()
+
+
+def evaluate(maps: int = 10, missions: int = 5, seed: int = 0, offices: int = OFFICES, workers: int = 1,
+             ray_address: str | None = None, weights=None, png_dir: str | None = None, replan: bool = True,
+             progress: bool = True) -> dict:
+    """Run every mission; the report dict (see :func:`summarise`)."""
+    from tqdm import tqdm
+    for name, v in (("--maps", maps), ("--missions", missions), ("--workers", workers), ("--offices", offices)):
+        if v < 1:
+            raise BehavenavError(f"{name} must be >= 1, got {v}")
+    if ray_address is not None and not ray_address.strip():
+        raise BehavenavError("--ray needs an address, or 'local'")
+    t0 = time.perf_counter()
+    jobs = mission_jobs(maps, missions, seed, offices)
+    tasks = [(j, weights, png_dir, replan) for j in jobs]
+    results: list[dict] = []
+    bar = tqdm(total=maps * missions, desc="eval missions", unit="mission", disable=not progress, file=sys.stderr,
+               dynamic_ncols=True)
+    try:
+        if ray_address is not None:
+            it = _ray_results(tasks, workers, ray_address)
+        elif workers == 1:
+            it = (_building_task(t) for t in tasks)
+        else:
+            pool = mp.get_context("spawn").Pool(workers)
+            it = pool.imap_unordered(_building_task, tasks)
+        for res in it:
+            results += res
+            bar.update(len(res))
+            ok = sum(r["success"] for r in results)
+            bar.set_postfix(success=f"{ok}/{len(results)}")
+        if ray_address is None and workers > 1:
+            pool.close()
+            pool.join()
+    finally:
+        bar.close()
+    results.sort(key=lambda r: (r["map"], r["index"]))
+    return summarise(results, seed=seed, maps=maps, offices=offices, seconds=time.perf_counter() - t0, replan=replan)
+
+
+def summarise(results: list[dict], **info) -> dict:
+    """``{"missions", "success", "success_rate", "mean_activations", "mean_steps", "failures": {cause: n}, ...}``."""
+    n = len(results)
+    failures: dict[str, int] = {}
+    for r in results:
+        if not r["success"]:
+            failures[r["cause"] or "unknown"] = failures.get(r["cause"] or "unknown", 0) + 1
+    steps = sum(r["steps"] for r in results)
+    secs = sum(r["seconds"] for r in results)
+    return {"missions": n, "success": sum(r["success"] for r in results),
+            "success_rate": sum(r["success"] for r in results) / max(1, n),
+            "mean_activations": float(np.mean([r["activations"] for r in results])) if n else 0.0,
+            "mean_planned_activations": float(np.mean([r["planned_activations"] for r in results])) if n else 0.0,
+            "mean_steps": float(np.mean([r["steps"] for r in results])) if n else 0.0,
+            "replans": sum(r["replans"] for r in results),
+            "failures": dict(sorted(failures.items(), key=lambda kv: -kv[1])),
+            "steps_per_second": steps / secs if secs else None,
+            "mean_mission_seconds": secs / max(1, n),
+            "split": "eval", "designs": "held out (design % 5 == 0)", "paper": PAPER,
+            **{k: (round(v, 1) if isinstance(v, float) else v) for k, v in info.items()},
+            "results": results}
+
+
+def format_report(r: dict) -> str:
+    lines = [f"missions on {r['maps']} evaluation buildings ({r['offices']} offices, held-out landmark designs), seed {r['seed']}"
+             + ("" if r.get("replan", True) else ", no re-planning"),
+             "",
+             f"{'':24}{'ours':>10}{'paper':>10}",
+             f"{'success':24}{100 * r['success_rate']:>9.1f}%{PAPER['success']:>9.1f}%   ({r['success']}/{r['missions']})",
+             f"{'activations / mission':24}{r['mean_activations']:>10.1f}{PAPER['mean_activations']:>10.1f}"
+             f"   (planned {r['mean_planned_activations']:.1f})",
+             f"{'steps / mission':24}{r['mean_steps']:>10.0f}{'-':>10}",
+             f"{'re-plans':24}{r['replans']:>10}{'-':>10}"]
+    if r["failures"]:
+        w = max(len(c) for c in r["failures"])
+        lines += ["", f"{'failure cause':<{w}}  missions"]
+        lines += [f"{c:<{w}}  {k:>8}" for c, k in r["failures"].items()]
+    sps = r.get("steps_per_second")
+    lines += ["", f"({r['seconds']} s; {sps:.0f} control steps/s, {r['mean_mission_seconds']:.1f} s per mission)" if sps
+              else f"({r['seconds']} s)"]
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    report = evaluate(args.maps, args.missions, args.seed, args.offices, args.workers, args.ray, args.weights,
+                      args.png_dir, replan=not args.no_replan, progress=not args.quiet)
+    print(format_report(report))
+    if args.json:
+        path = Path(args.json)
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(json.dumps(report, indent=1) + "\n")
+        except OSError as exc:
+            raise BehavenavError(f"cannot write --json {path}: {exc.strerror or exc}") from None
+    return 0

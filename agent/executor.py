@@ -1,0 +1,400 @@
+"""The vision-only executor: runs a triplet plan one behavior activation at a time on a :class:`Body`.
+
+It sees what the robot sees and knows what it commanded, nothing more: a :class:`agent.observation.Body`
+gives camera frames and collision flags, never a pose (this module imports nothing from ``sim``; a test
+checks it).  The behavioral graph is its map and the landmark memory its knowledge of the pictures.
+
+Behaviors do not know when to stop; perception does (paper §III-C), smoothed over a few frames because
+``pd`` and ``lmpd`` are per-frame classifiers:
+
+* ``oo`` (ool/oor): ``pd`` says corridor steadily, then the turn has settled (small commanded omega)
+  after a little more travel (own odometry: commanded velocities integrated, i.e. proprioception);
+* ``cf`` (a run of consecutive cf triplets is ONE activation): ends at the run's last place.  An
+  entrance is marked by the pictures of the offices behind its doors, which hang on the corridor wall
+  beside each door; the run stops when ``lmpd`` has recognised one of them for a few frames and the
+  best-matching image region has reached the side of the image (the picture is about to leave the
+  view, so the robot is 1.5-2 m before it, where io training episodes start).  A junction arrival is
+  marked by its own picture: on the right-hand wall before the junction when the corridor goes on
+  (same rule), else on the wall ahead (stop after CF_AHEAD_M more metres of own odometry).  A hall
+  mouth ends on ``pd`` "hall";
+* ``io``/``oio``: ``pd`` office steadily (for oio: after having been in the corridor), plus a little
+  more travel so that the whole body is through the door;
+* ``ch``/``cc``: the commanded turn is done (integrated omega within a tolerance of the intended
+  turn) and the robot is out in the exit corridor (``pd`` corridor, enough travel).
+
+Trouble: every activation has a step limit; no progress (the image hardly changes, or the bumper keeps
+hitting) ends it; a picture of a place that the run cannot be near, seen steadily, makes the executor
+re-localise at that place and, with ``replan``, plan again from there with
+:func:`agent.planner.plan_route` (beyond the paper).  A mission never wanders forever: it has a total
+step budget.  Everything is reported through ``on_event`` (see :mod:`agent.progress`).
+"""
+from __future__ import annotations
+
+import itertools
+import math
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Callable
+
+import networkx as nx
+import numpy as np
+
+from agent.graph import Triplet, format_triplet
+from agent.observation import Body, Observation
+from agent.perception import LandmarkMemory, PlaceDetector
+from agent.planner import plan_route
+from agent.progress import ActivationEvent, MissionResult, OnEvent
+from agent.vocabulary import FAMILY_OF, SUBGOAL_OF
+
+CONTROL_DT = 0.1            # s per control step (the robot's control period; the Body holds each command this long)
+
+# step limits per activation (control steps); cf: per triplet of the run
+STEP_LIMIT = {"oo": 300, "io": 200, "oio": 300, "ch": 300, "cc": 200, "cf": 250}
+MISSION_STEP_BUDGET = 4000  # a whole mission, re-plans included
+
+# smoothing windows
+PD_WINDOW, PD_NEED = 5, 4           # place type: 4 of the last 5 frames
+LM_WINDOW, LM_NEED = 4, 2           # landmark of the target: 2 of the last 4 frames
+EDGE_COLUMNS = 2                    # image-region columns at each side that count as "leaving the view"
+CF_AHEAD_M = 2.0                    # picture on the wall ahead: metres after first steady detection
+CF_EDGE_AFTER_M = 1.8               # metres on after the target's picture reached the image side ...
+CF_JUNCTION_EXTRA_M = 0.7           # ... and this much more for a junction arrival (its node lies past its picture)
+CF_LOST_AFTER_M = 0.8               # metres on after a steadily seen target left the view without reaching the side
+LOST_FRAMES = 3                     # a steadily seen target gone for this many frames: it left the view
+OO_AFTER_M, IO_AFTER_M, TURN_AFTER_M = 1.0, 0.9, 1.0
+OO_MIN_M = 1.0                      # an office is left after at least this much travel
+OO_SETTLED = 0.35                   # rad/s: the turn onto the corridor is over when |omega| stays below
+TURN_TOL = math.radians(25)
+UNEXPECTED_NEED = 5                 # frames (of the last 6) a picture of an unexpected place must be seen
+NO_PROGRESS_STEPS = 25              # this many steps with almost no image change or bumping: stuck
+IMAGE_STILL = 1.5                   # mean absolute gray change (0..255) below which the image "did not change"
+
+
+@dataclass
+class Percept:
+    """What perception says about one frame."""
+    place_type: str
+    landmark: str | None
+    score: float
+    column: int | None              # region column of the landmark's best-matching region (0..cols-1)
+
+
+class Senses:
+    """pd + lmpd on one frame, with the image column where the recognised picture is."""
+
+    def __init__(self, pd: PlaceDetector, memory: LandmarkMemory) -> None:
+        import torch
+        self.pd, self.memory = pd, memory
+        self.net = memory.detector.net
+        self.cols = int(self.net.grid[1])
+        self.keys = torch.from_numpy(np.ascontiguousarray(memory._keys)) if memory.slots else None
+        self.slot = torch.from_numpy(memory._slot_place) if memory.slots else None
+
+    def look(self, obs: Observation) -> Percept:
+        import torch
+        place = self.pd.predict(obs.gray)
+        if self.keys is None:
+            return Percept(place, None, float("-inf"), None)
+        q = self.memory.detector.queries(obs.rgb)                      # (1, R, D)
+        with torch.inference_mode():
+            alpha = self.net.scores(q, self.keys, self.slot, len(self.memory.places))[0]
+            best = int(alpha.argmax())
+            score = float(alpha[best])
+            if score <= self.memory.detector.unknown_score:
+                return Percept(place, None, score, None)
+            region = int((q[0] @ self.keys[self.slot == best].T).mean(1).argmax())
+        return Percept(place, self.memory.places[best], score, region % self.cols)
+
+
+@dataclass
+class Odometry:
+    """Integrated own commands since the activation started (proprioception, not the true pose)."""
+    yaw: float = 0.0
+    distance: float = 0.0
+    steps: int = 0
+
+    last: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def add(self, vx: float, vy: float, omega: float) -> None:
+        self.last = (vx, vy, omega)
+        self.yaw += omega * CONTROL_DT
+        self.distance += math.hypot(vx, vy) * CONTROL_DT
+        self.steps += 1
+
+
+@dataclass
+class _Outcome:
+    ok: bool
+    ended_by: str
+    steps: int
+    relocalised: str | None = None          # a place recognised instead of the expected one
+    stopped: bool = False
+
+
+def last_omega(odo: Odometry) -> float:
+    return odo.last[2]
+
+
+def marks(graph: nx.DiGraph, node: str) -> set[str]:
+    """Memory places whose pictures mark graph place ``node`` (entrances: the offices behind their doors)."""
+    a = graph.nodes[node]
+    return set(a.get("doors", [])) if a.get("kind") == "point" else {node}
+
+
+def group_activations(plan: list[Triplet]) -> list[list[Triplet]]:
+    """Runs of consecutive ``cf`` triplets are one activation; every other triplet is its own."""
+    out: list[list[Triplet]] = []
+    for is_cf, run in itertools.groupby(plan, key=lambda t: t[1] == "cf"):
+        out += [list(run)] if is_cf else [[t] for t in run]
+    return out
+
+
+def _turn_angle(behavior: str) -> float:
+    return {"left": math.pi / 2, "right": -math.pi / 2}.get(SUBGOAL_OF[behavior], 0.0)
+
+
+class Executor:
+    """Runs plans on a body: ``Executor(body, graph, memory).run(plan, start_place)``."""
+
+    def __init__(self, body: Body, graph: nx.DiGraph, memory: LandmarkMemory, *, weights=None,
+                 pd: PlaceDetector | None = None, on_event: OnEvent | None = None,
+                 should_stop: Callable[[], bool] | None = None, replan: bool = True,
+                 max_steps: int | None = None) -> None:
+        self.body, self.graph, self.memory = body, graph, memory
+        self.weights = weights
+        self.senses = Senses(pd if pd is not None else PlaceDetector(), memory)
+        self.on_event = on_event or (lambda e: None)
+        self.should_stop = should_stop or (lambda: False)
+        self.replan = replan
+        self.budget = MISSION_STEP_BUDGET if max_steps is None else int(max_steps)
+        self.steps = 0
+        self._behaviors: dict[str, object] = {}
+
+    # ---------------------------------------------------------------- mission
+    def run(self, plan: list[Triplet], start_place: str) -> MissionResult:
+        plan = [tuple(t) for t in plan]
+        goal = plan[-1][2] if plan else start_place
+        res = MissionResult(plan=list(plan), goal=goal, believed_place=start_place)
+        if not plan:
+            res.success = True
+            return res
+        todo, index = group_activations(plan), 0
+        while todo:
+            group = todo.pop(0)
+            behavior = group[0][1]
+            self.on_event(ActivationEvent("start", index, behavior, list(group)))
+            out = self._activation(group)
+            self.steps += out.steps
+            end = ActivationEvent("end", index, behavior, list(group), steps=out.steps, ended_by=out.ended_by,
+                                  ok=out.ok)
+            self.on_event(end)
+            res.activations.append(end)
+            index += 1
+            if out.stopped:
+                res.interrupted, res.failure = True, "stopped by the user"
+                break
+            if out.ok:
+                res.executed += group
+                res.believed_place = group[-1][2]
+                continue
+            if out.relocalised is not None and self.replan:
+                new = self._replan(out.relocalised, goal, index)
+                if new is not None:
+                    res.replans += 1
+                    res.believed_place = new[0][0] if new else out.relocalised
+                    if not new:               # already there
+                        res.believed_place = goal
+                        break
+                    todo = group_activations(new)
+                    continue
+            res.failure = f"{out.ended_by} in {behavior}"
+            res.believed_place = out.relocalised
+            break
+        else:
+            res.success = res.believed_place == goal
+        res.steps = self.steps
+        if res.failure is None and not res.success:
+            res.failure = f"ended at {res.believed_place}"
+        return res
+
+    def _replan(self, seen: str, goal: str, index: int) -> list[Triplet] | None:
+        """A new plan from the place where the picture ``seen`` says the robot is."""
+        from agent.errors import BehavenavError
+        here = self._place_of_picture(seen)
+        if here is None:
+            return None
+        self.on_event(ActivationEvent("relocalised", index, place=here, detail=f"recognised the picture of {seen}"))
+        try:
+            new = plan_route(self.graph, here, goal)
+        except BehavenavError:
+            return None
+        self.on_event(ActivationEvent("replan", index, place=here,
+                                      detail=" ".join(format_triplet(t) for t in new) or "(already there)"))
+        return new
+
+    def _place_of_picture(self, seen: str) -> str | None:
+        """Graph place where a robot that sees picture ``seen`` in a corridor stands: the entrance whose
+        doors include that office (either direction: the heading is not known, the first one is taken),
+        or the junction/hall arrival itself."""
+        if seen in self.graph and self.graph.nodes[seen].get("kind") != "office":
+            return seen
+        for node, a in self.graph.nodes(data=True):
+            if a.get("kind") == "point" and seen in a.get("doors", []):
+                return node
+        return None
+
+    # ---------------------------------------------------------------- one activation
+    def _behavior(self, name: str):
+        from agent.behaviors import load_behavior
+        if name not in self._behaviors:
+            self._behaviors[name] = load_behavior(name, self.weights)
+        b = self._behaviors[name]
+        b.reset()
+        return b
+
+    def _activation(self, group: list[Triplet]) -> _Outcome:
+        behavior = group[0][1]
+        fam = FAMILY_OF[behavior]
+        beh = self._behavior(behavior)
+        limit = STEP_LIMIT[fam] * (len(group) if fam == "cf" else 1)
+        stop = _StopRule(self, group)
+        odo = Odometry()
+        still = 0
+        prev: np.ndarray | None = None
+        obs = self.body.observe()
+        while True:
+            if self.should_stop():
+                return _Outcome(False, "stopped", odo.steps, stopped=True)
+            if odo.steps >= limit:
+                return _Outcome(False, "timeout", odo.steps, relocalised=stop.unexpected_place())
+            if self.steps + odo.steps >= self.budget:
+                return _Outcome(False, "mission step budget spent", odo.steps)
+            seen = self.senses.look(obs)
+            verdict = stop.update(seen, odo)
+            if verdict is not None:
+                ok, why = verdict
+                return _Outcome(ok, why, odo.steps, relocalised=None if ok else stop.unexpected_place())
+            vx, vy, om = beh.act(obs.gray)
+            fb = self.body.act(vx, vy, om)
+            odo.add(vx, vy, om)
+            obs = self.body.observe()
+            small = obs.gray[::4, ::4].astype(np.int16)
+            changed = prev is None or float(np.abs(small - prev).mean()) >= IMAGE_STILL
+            prev = small
+            still = 0 if (changed and not fb.collided) else still + 1
+            if still >= NO_PROGRESS_STEPS:
+                return _Outcome(False, "no progress", odo.steps, relocalised=stop.unexpected_place())
+
+
+class _StopRule:
+    """When an activation is done, from smoothed percepts and own odometry (see the module docstring)."""
+
+    def __init__(self, ex: Executor, group: list[Triplet]) -> None:
+        g = ex.graph
+        self.behavior = group[0][1]
+        self.fam = FAMILY_OF[self.behavior]
+        self.target = group[-1][2]
+        self.kind = g.nodes[self.target].get("kind")
+        self.cols = ex.senses.cols
+        self.types: deque[str] = deque(maxlen=PD_WINDOW)
+        self.hits: deque[bool] = deque(maxlen=LM_WINDOW)
+        self.recent: deque[str | None] = deque(maxlen=UNEXPECTED_NEED + 1)
+        self.targets = marks(g, self.target)
+        # pictures the run may legitimately show: every place on it, and the target's surroundings
+        near = {group[0][0]} | {v for _, _, v in group}
+        for n in list(near):
+            near |= set(g.successors(n)) | set(g.predecessors(n))
+        self.expected: set[str] = set()
+        for n in near:
+            self.expected |= marks(g, n)
+            if g.nodes[n].get("kind") in ("junction", "hall"):       # all pictures of that junction/hall
+                jid = g.nodes[n].get("junction") or g.nodes[n].get("hall")
+                self.expected |= {m for m, a in g.nodes(data=True)
+                                  if (a.get("junction") or a.get("hall")) == jid and a.get("kind") in ("junction", "hall")}
+        # on the wall ahead (junction arrival where the corridor does not go on) or beside the robot
+        self.ahead = self.kind == "junction" and not any(b == "ccc" for _, _, b in g.out_edges(self.target, data="behavior"))
+        self.seen_target = False
+        self.trigger: tuple[float, str] | None = None     # (odometry distance to stop at, why)
+        self.edge_after = CF_EDGE_AFTER_M + (CF_JUNCTION_EXTRA_M if self.kind == "junction" else 0.0)
+        self.first_at: float | None = None
+        self.lost = 0
+        self.onset: float | None = None
+        self.left_office = False
+        self.omegas: deque[float] = deque(maxlen=3)
+
+    def _steady(self, place_type: str) -> bool:
+        return sum(t == place_type for t in self.types) >= PD_NEED
+
+    def unexpected_place(self) -> str | None:
+        """A picture seen steadily in the last frames that the run cannot be near, if any."""
+        if len(self.recent) < UNEXPECTED_NEED:
+            return None
+        vals = [p for p in self.recent if p is not None]
+        if not vals:
+            return None
+        top = max(set(vals), key=vals.count)
+        return top if vals.count(top) >= UNEXPECTED_NEED and top not in self.expected else None
+
+    def update(self, seen: Percept, odo: Odometry) -> tuple[bool, str] | None:
+        self.types.append(seen.place_type)
+        self.recent.append(seen.landmark)
+        fam = self.fam
+        if fam == "cf":
+            return self._cf(seen, odo)
+        if fam == "oo":
+            self.omegas.append(abs(last_omega(odo)))
+            if self.onset is None and self._steady("corridor") and odo.distance >= OO_MIN_M:
+                self.onset = odo.distance
+            elif self.onset is not None and not self._steady("corridor"):
+                self.onset = None                     # a glimpse of the corridor through the door
+            if (self.onset is not None and odo.distance - self.onset >= OO_AFTER_M
+                    and max(self.omegas) <= OO_SETTLED):
+                return True, "pd corridor, turn settled"
+            return None
+        if fam in ("io", "oio"):
+            if fam == "oio" and not self.left_office:
+                self.left_office = self._steady("corridor") or (seen.place_type == "corridor" and odo.distance > 1.5)
+                return None
+            if self.onset is None and self._steady("office"):
+                self.onset = odo.distance
+            if self.onset is not None and odo.distance - self.onset >= IO_AFTER_M:
+                return True, "pd office"
+            return None
+        # ch*, cc*: the intended turn done, then out in the exit corridor
+        want = _turn_angle(self.behavior)
+        turned = abs(odo.yaw - want) <= TURN_TOL
+        if fam == "ch" and self.onset is None and self._steady("hall"):
+            self.onset = odo.distance           # remember that the hall was reached
+        if turned and self._steady("corridor") and (fam == "cc" or self.onset is not None):
+            if self.first_at is None:
+                self.first_at = odo.distance
+            if odo.distance - self.first_at >= TURN_AFTER_M:
+                return True, "turned, pd corridor"
+        return None
+
+    def _cf(self, seen: Percept, odo: Odometry) -> tuple[bool, str] | None:
+        if self.kind == "hall":
+            if self._steady("hall") or sum(t == "hall" for t in list(self.types)[-3:]) >= 3:
+                return True, "pd hall"
+            return None
+        hit = seen.landmark in self.targets
+        self.hits.append(hit)
+        steady = sum(self.hits) >= LM_NEED
+        if steady and not self.seen_target:
+            self.seen_target, self.first_at = True, odo.distance
+        if not self.seen_target:
+            return None
+        if self.ahead:
+            if odo.distance - self.first_at >= CF_AHEAD_M:
+                return True, f"landmark {self.target} ahead"
+            return None
+        if self.trigger is None:
+            at_edge = seen.column is not None and (seen.column < EDGE_COLUMNS or seen.column >= self.cols - EDGE_COLUMNS)
+            if hit and at_edge and steady:
+                self.trigger = (odo.distance + self.edge_after, f"landmark {seen.landmark} at the image side")
+            self.lost = 0 if hit else self.lost + 1
+            if self.trigger is None and self.lost >= LOST_FRAMES:
+                self.trigger = (odo.distance + CF_LOST_AFTER_M, "landmark left the view")
+        if self.trigger is not None and odo.distance >= self.trigger[0]:
+            return True, self.trigger[1]
+        return None

@@ -1,0 +1,137 @@
+"""The vision-only executor: structurally blind to the pose, stops by perception, never wanders forever."""
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from agent.executor import Executor, group_activations, marks
+from agent.observation import Body, Feedback, Observation
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _imports(path: Path) -> set[str]:
+    mods = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            mods |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module:
+            mods.add(node.module)
+    return mods
+
+
+@pytest.mark.parametrize("name", ["agent/executor.py", "agent/observation.py"])
+def test_executor_imports_nothing_from_sim(name):
+    mods = _imports(ROOT / name)
+    assert not [m for m in mods if m == "sim" or m.startswith("sim.")], mods
+
+
+def test_executor_never_asks_for_a_pose():
+    tree = ast.parse((ROOT / "agent/executor.py").read_text())
+    names = {n.attr for n in ast.walk(tree) if isinstance(n, ast.Attribute)}
+    assert not names & {"pose", "true_pose", "true_trajectory", "reset_robot", "place_type_at", "region_at"}
+
+
+def test_group_activations_merges_runs_of_cf_only():
+    plan = [("O1", "oor", "E1"), ("E1", "cf", "E2"), ("E2", "cf", "J1"), ("J1", "ccl", "C2"),
+            ("C2", "cf", "E3"), ("E3", "iol", "O3")]
+    groups = group_activations(plan)
+    assert [len(g) for g in groups] == [1, 2, 1, 1, 1]
+    assert [t for g in groups for t in g] == plan
+
+
+class BlankBody:
+    """A body in front of a featureless wall: the image never changes, whatever it is told."""
+
+    def __init__(self) -> None:
+        self.commands = 0
+
+    def observe(self) -> Observation:
+        return Observation(np.full((120, 160, 3), 128, np.uint8), np.full((120, 160), 128, np.uint8))
+
+    def act(self, vx, vy, omega) -> Feedback:
+        self.commands += 1
+        return Feedback(True)
+
+
+@pytest.fixture(scope="module")
+def small():
+    from agent.ground_truth import behavioral_graph
+    from sim.floorplan import generate
+    from sim.tour import build_memory
+    plan = generate(5, 6)
+    graph = behavioral_graph(plan)
+    return plan, graph, build_memory(plan, graph)
+
+
+def test_a_stuck_robot_reports_no_progress_and_stops(small):
+    plan, graph, memory = small
+    body = BlankBody()
+    assert isinstance(body, Body)
+    o = plan.offices[0].id
+    route = [(o, b, v) for _, v, b in graph.out_edges(o, data="behavior") if b in ("ool", "oor")][:1]
+    events = []
+    res = Executor(body, graph, memory, on_event=events.append).run(route, o)
+    assert not res.success and res.failure == f"no progress in {route[0][1]}"
+    assert [e.kind for e in events] == ["start", "end"] and events[1].ended_by == "no progress"
+    assert body.commands == res.steps < 100
+
+
+def test_the_mission_budget_bounds_every_mission(small):
+    plan, graph, memory = small
+    o = plan.offices[0].id
+    route = [(o, b, v) for _, v, b in graph.out_edges(o, data="behavior") if b in ("ool", "oor")][:1]
+    res = Executor(BlankBody(), graph, memory, max_steps=7).run(route, o)
+    assert res.steps == 7 and res.failure.startswith("mission step budget spent")
+
+
+def test_should_stop_interrupts_at_once(small):
+    plan, graph, memory = small
+    o = plan.offices[0].id
+    route = [(o, b, v) for _, v, b in graph.out_edges(o, data="behavior") if b in ("ool", "oor")][:1]
+    body = BlankBody()
+    res = Executor(body, graph, memory, should_stop=lambda: body.commands >= 3).run(route, o)
+    assert res.interrupted and res.failure == "stopped by the user" and res.steps == 3
+
+
+class PoselessBody:
+    """Observations come from a World, but the body holds no pose and offers none: only the two calls."""
+
+    def __init__(self, world) -> None:
+        self._observe = lambda: Observation(world.camera(), world.camera_gray())
+        self._act = lambda vx, vy, om: Feedback(world.step(vx, vy, om).collided)
+
+    def observe(self) -> Observation:
+        return self._observe()
+
+    def act(self, vx, vy, omega) -> Feedback:
+        return self._act(vx, vy, omega)
+
+
+def test_a_real_activation_runs_on_a_poseless_body_and_reports_events(small):
+    from sim.locate import office_start_pose
+    from sim.world import World
+    plan, graph, memory = small
+    o = plan.offices[0].id
+    route = [(o, b, v) for _, v, b in graph.out_edges(o, data="behavior") if b in ("ool", "oor")][:1]
+    events = []
+    with World(plan) as world:
+        world.reset_robot(*office_start_pose(plan, o, 0))
+        start = world.pose()
+        res = Executor(PoselessBody(world), graph, memory, on_event=events.append, max_steps=300).run(route, o)
+        moved = np.hypot(world.pose()[0] - start[0], world.pose()[1] - start[1])
+    assert [e.kind for e in events] == ["start", "end"]
+    assert events[0].behavior == route[0][1] and events[1].steps == res.steps > 0
+    assert events[1].ended_by and events[1].ok == (res.failure is None)
+    assert moved > 0.5                      # the learned behavior drove the world's robot
+
+
+def test_entrances_are_marked_by_the_pictures_of_their_doors(small):
+    plan, graph, _ = small
+    ent = next(n for n, a in graph.nodes(data=True) if a.get("kind") == "point" and a.get("doors"))
+    assert marks(graph, ent) == set(graph.nodes[ent]["doors"])
+    o = plan.offices[0].id
+    assert marks(graph, o) == {o}
