@@ -36,7 +36,8 @@ _ORDINALS = {"fir": 1, "fis": 1, "1st": 1, "sec": 2, "2nd": 2, "thi": 3, "3rd": 
              "fif": 5, "5th": 5, "six": 6, "6th": 6, "sev": 7, "7th": 7, "eig": 8, "8th": 8,
              "nin": 9, "9th": 9, "ten": 10, "10t": 10}
 _VERBS = {"EXIT": "exit", "ENTER": "enter", "TURN": "turn", "AROUND": "around", "GO": "go", "FOLLOW": "follow",
-          "CROSS": "cross", "IS": "is", "REACH": "reach", "START": "start", "ASIDE": "aside"}
+          "CROSS": "cross", "IS": "is", "REACH": "reach", "START": "start", "ASIDE": "aside",
+          "WITH": "with"}
 _KINDS = {"OFFICE": "office", "ROOM": "room", "KITCHEN": "kitchen", "BATHROOM": "bathroom",
           "MEETING": "meeting room", "PRINTER_ROOM": "printer room", "LIBRARY": "library", "LAB": "lab"}
 #: verbs that never start a new step on their own ("is", "reach" only bind what surrounds them)
@@ -229,6 +230,7 @@ def _sentence_steps(clauses: list[list[Part]], text: str) -> list[Step]:
         aside = next((i for i, p in enumerate(parts) if p.tag == "verb" and p.value == "aside"), None)
         if aside is not None:
             parts = parts[:aside]
+        parts = parts[:next((i for i, p in enumerate(parts) if p.tag == "verb" and p.value == "with"), None)]
         parts = [p for p in carry if p.tag not in _LANDMARK_RELATIONS or (
             isinstance(p.value, Part) and p.value.tag in ("junction", "hall"))] \
             + _drop_intensifiers(_drop_start(parts), text)
@@ -424,7 +426,7 @@ class _Features:
             if self.corridor is None:
                 self.corridor = obj.value
         elif tag == "place":
-            if not landmark:
+            if not landmark or bound:  # "past the sofa to Office-10", "past Room-4 until reaching Office-1"
                 self.places.append((i, obj.value))
         elif tag in _LOCATIONS:
             if tag == "hall":

@@ -142,3 +142,18 @@ def test_a_count_or_a_confirming_landmark_still_counts_from_here():
     assert (step.ordinal, step.landmark) == (1, False)
     (step,) = parse("go into the door on the left").steps
     assert step.landmark is False
+
+
+def test_with_describes_only_its_own_clause():
+    """'the corner with the table and fridge' describes the corner; the next clause still counts."""
+    steps = parse("Take a sharp left at the corner with the table and fridge and enter Office-1.").steps
+    assert [type(s) for s in steps] == [Turn, Enter]
+    assert steps[1].place == PlaceRef("office", "1")
+
+
+def test_a_place_reached_after_a_landmark_is_the_destination():
+    for text in ("Turn left after book shelf to Office-10 before Hall-O.",
+                 "walk past Room-4 until reaching Office-1, which is on the right side"):
+        assert parse(text).destination().number in ("10", "1"), text
+    # ... while a place passed is a landmark
+    assert parse("walk past Room-4 and turn left").destination() is None
