@@ -70,10 +70,12 @@ class Behavior:
         self.meta = (ckpt or {}).get("meta", {})
         self.subgoal = torch.tensor([[1.0 if g == SUBGOAL_OF[name] else 0.0 for g in SUBGOALS]])
         self.memory = FrameStack(net.frames, net.stride)
+        self._omega: float | None = None         # the way it turned last (nets with omega bins)
 
     def reset(self) -> None:
-        """Forget the frames seen so far (call at the start of every run of the behavior)."""
+        """Forget the frames seen so far and the way it was turning (call at the start of every run)."""
         self.memory.reset()
+        self._omega = None
 
     def act(self, gray: np.ndarray) -> tuple[float, float, float]:
         """Velocities (vx, vy, omega) (m/s, m/s, rad/s, robot frame) for the current gray image
@@ -86,8 +88,12 @@ class Behavior:
                                  f"got shape {g.shape}")
         with torch.inference_mode():
             stack = self.memory.push(pool(torch.from_numpy(np.ascontiguousarray(g))))
-            out = self.net(stack.unsqueeze(0), self.subgoal)
-        return to_command(out[0].numpy())
+            if not getattr(self.net, "omega_bins", 0):
+                return to_command(self.net(stack.unsqueeze(0), self.subgoal)[0].numpy())
+            out = self.net.branch(stack.unsqueeze(0), self.subgoal)[0].numpy()
+        from agent.models import choose_omega
+        self._omega = choose_omega(out[2:], self.net.centres.numpy(), self._omega)
+        return to_command(np.array([out[0], out[1], self._omega]))
 
 
 def load_behavior(name: str, weights: str | Path | None = None) -> Behavior:

@@ -55,6 +55,8 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--buildings", type=int, default=BUILDINGS, metavar="B",
                    help=f"eval buildings to cycle over (default {BUILDINGS})")
     p.add_argument("--offices", type=int, default=OFFICES, metavar="K", help=f"offices per building (default {OFFICES})")
+    p.add_argument("--png-dir", default=None, metavar="DIR",
+                   help="write a top-down PNG of each failed trial's trajectory here")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
     return p
@@ -137,14 +139,63 @@ def run_trial(job: dict, weights: str | None) -> dict:
     limit = int(STEP_BASE + STEP_FACTOR * dist / (MAX_VX * CONTROL_DT))
     world.reset_robot(*ep.start)
     ok, collisions, steps = False, 0, 0
+    path = [(round(ep.start[0], 3), round(ep.start[1], 3))]
     for steps in range(1, limit + 1):
         r = world.step(*beh.act(world.camera_gray()))
         collisions += bool(r.collided)
+        path.append((round(r.pose[0], 3), round(r.pose[1], 3)))
         if success(job["behavior"], plan, r.pose, ep.edge, graph):
             ok = True
             break
-    return {**job, "edge": list(ep.edge), "start": list(ep.start), "success": ok, "steps": steps,
-            "limit": limit, "collisions": collisions, "final_pose": [round(v, 3) for v in world.pose()]}
+    return {**job, "edge": list(ep.edge), "start": list(ep.start), "goal": list(ep.goal), "success": ok,
+            "steps": steps, "limit": limit, "collisions": collisions,
+            "final_pose": [round(v, 3) for v in world.pose()], "path": path}
+
+
+def failure_pngs(results: list[dict], folder: str | Path, scale: float = 40.0) -> list[Path]:
+    """A top-down PNG per failed trial in ``folder`` (``<behavior>-<index>.png``): the map around the
+    trajectory (magenta, start and end marked), the goal pose as a green arrow, and a title line --
+    where failures start and what the robot did there."""
+    from PIL import Image, ImageDraw
+    from sim.map_png import render_map
+    folder = Path(folder)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise BehavenavError(f"cannot create --png-dir {folder}: {exc.strerror or exc}") from None
+    out = []
+    for r in results:
+        if r["success"]:
+            continue
+        plan = _plan(r["building"], r["offices"])[0]
+        img = render_map(plan, trajectory=r["path"], scale_px_per_m=scale)
+        b = plan.bounds
+        map_w, map_h = math.ceil((b.x1 - b.x0) * scale), math.ceil((b.y1 - b.y0) * scale)
+        top = img.height - map_h - 16 - (max(12, map_w // 220) + 8) - 6      # render_map's layout
+        px = lambda x, y: (16 + (x - b.x0) * scale, top + (b.y1 - y) * scale)
+        d = ImageDraw.Draw(img)
+        gx, gy, gh = r["goal"]
+        x0, y0 = px(gx, gy)
+        x1, y1 = px(gx + 0.8 * math.cos(gh), gy + 0.8 * math.sin(gh))
+        d.line([x0, y0, x1, y1], fill=(0, 170, 0), width=5)
+        d.ellipse([x0 - 6, y0 - 6, x0 + 6, y0 + 6], outline=(0, 170, 0), width=3)
+        sx, sy, sh = r["start"]
+        x0, y0 = px(sx, sy)
+        d.line([x0, y0, *px(sx + 0.6 * math.cos(sh), sy + 0.6 * math.sin(sh))], fill=(0, 0, 200), width=4)
+        pts = [px(*q) for q in r["path"]] + [px(gx, gy)]
+        m = 4.0 * scale
+        box = (max(0, int(min(p[0] for p in pts) - m)), max(top, int(min(p[1] for p in pts) - m)),
+               min(img.width, int(max(p[0] for p in pts) + m)), min(img.height, int(max(p[1] for p in pts) + m)))
+        crop = img.crop(box)
+        title = (f"{r['behavior']} #{r['index']} bldg {r['building']} {r['edge'][0]}->{r['edge'][1]}: failed, "
+                 f"{r['steps']} steps, {r['collisions']} collisions (blue: start heading, green: goal)")
+        canvas = Image.new("RGB", (max(crop.width, 8 * len(title)), crop.height + 22), "white")
+        canvas.paste(crop, (0, 22))
+        ImageDraw.Draw(canvas).text((4, 4), title, fill=(0, 0, 0))
+        path = folder / f"{r['behavior']}-{r['index']:03d}.png"
+        canvas.save(path)
+        out.append(path)
+    return out
 
 
 def _group(args) -> list[dict]:
@@ -232,6 +283,9 @@ def run(args: argparse.Namespace) -> int:
                    progress=not args.quiet)
     print(format_table(res))
     print(f"({res['seconds']} s; eval buildings, seed {args.seed}, weights {res['weights']})")
+    if args.png_dir:
+        pngs = failure_pngs(res["trials"], args.png_dir)
+        print(f"{len(pngs)} PNGs of failed trials in {args.png_dir}")
     if args.json:
         path = Path(args.json)
         try:

@@ -16,6 +16,12 @@ a small CNN from a stack of first-person gray images and the subgoal one-hot to 
   rather than one input among 1280 (conditional imitation learning, Codevilla et al. 2018).
 * **Output** is in units of the robot's speed limits (``sim.robot.MAX_*``) and clipped to them by
   :func:`to_command`, so vx, vy and omega weigh the same in the loss.
+* **Turning as a choice** (``omega_bins > 0``, used by ``oo``/``oio``): omega is a distribution over
+  ``omega_bins`` evenly spaced values (trained with cross-entropy on a two-hot label) and run time takes
+  the mean of the most likely bin and its neighbours.  Facing a blank wall with the door behind, the
+  expert turns left or right depending on geometry the camera cannot see (and mirror augmentation makes
+  the two exactly equally likely): a regressed omega averages them to zero and the robot deadlocks, a
+  chosen mode commits to one way, and the frame stack then keeps it turning that way.
 
 ``arch`` (:meth:`NavNet.arch`) is what ``agent.weights.save_weights`` stores to rebuild the net.
 """
@@ -58,11 +64,15 @@ def pool_sum_u16(gray: np.ndarray) -> np.ndarray:
 class NavNet(nn.Module):
     """CNN: (B, frames, 60, 80) pooled gray + (B, 3) subgoal one-hot -> (B, 3) scaled velocities."""
 
-    def __init__(self, frames: int = 1, stride: int = 1, width: int = 24, hidden: int = 128) -> None:
+    def __init__(self, frames: int = 1, stride: int = 1, width: int = 24, hidden: int = 128,
+                 omega_bins: int = 0) -> None:
         super().__init__()
         if frames < 1 or stride < 1 or width < 1 or hidden < 1:
             raise ValueError("frames, stride, width and hidden must be >= 1")
+        if omega_bins < 0 or omega_bins == 1:
+            raise ValueError("omega_bins must be 0 (regressed omega) or >= 2")
         self.frames, self.stride, self.width, self.hidden = int(frames), int(stride), int(width), int(hidden)
+        self.omega_bins = int(omega_bins)
         w = self.width
         chans = [self.frames, w, w * 4 // 3, w * 2, w * 8 // 3]
         kernels = [5, 3, 3, 3]
@@ -75,19 +85,22 @@ class NavNet(nn.Module):
             h, wd = (h + 1) // 2, (wd + 1) // 2
         self.features = chans[-1] * h * wd
         self.fc = nn.Linear(self.features + len(SUBGOALS), self.hidden)
-        self.heads = nn.Linear(self.hidden, 3 * len(SUBGOALS))      # one 3-vector branch per subgoal
+        self.outs = 3 if not self.omega_bins else 2 + self.omega_bins    # per subgoal branch
+        self.heads = nn.Linear(self.hidden, self.outs * len(SUBGOALS))   # one branch per subgoal
+        self.register_buffer("centres", torch.linspace(-1.0, 1.0, max(self.omega_bins, 2)))
         self.register_buffer("mean", torch.tensor(128.0))
         self.register_buffer("std", torch.tensor(64.0))
 
     def arch(self) -> dict[str, Any]:
         return {"net": "NavNet", "frames": self.frames, "stride": self.stride, "width": self.width,
-                "hidden": self.hidden}
+                "hidden": self.hidden, "omega_bins": self.omega_bins}
 
     @classmethod
     def from_arch(cls, arch: dict[str, Any]) -> "NavNet":
         if arch.get("net") != "NavNet":
             raise ValueError(f"not a NavNet architecture: {arch.get('net')!r}")
-        return cls(int(arch["frames"]), int(arch["stride"]), int(arch["width"]), int(arch["hidden"]))
+        return cls(int(arch["frames"]), int(arch["stride"]), int(arch["width"]), int(arch["hidden"]),
+                   int(arch.get("omega_bins", 0)))
 
     def fused(self) -> "NavNet":
         """An inference copy (eval mode) with every BatchNorm folded into its convolution: same outputs,
@@ -112,7 +125,15 @@ class NavNet(nn.Module):
         self.std.fill_(max(float(std), 1e-3))
 
     def forward(self, x: torch.Tensor, subgoal: torch.Tensor) -> torch.Tensor:
-        """``x``: (B, frames, 60, 80) pooled gray in 0..255; ``subgoal``: (B, 3) one-hot."""
+        """``x``: (B, frames, 60, 80) pooled gray in 0..255; ``subgoal``: (B, 3) one-hot -> (B, 3) scaled
+        velocities (omega decoded from its bins when ``omega_bins``)."""
+        out = self.branch(x, subgoal)
+        if not self.omega_bins:
+            return out
+        return torch.cat([out[:, :2], decode_omega(out[:, 2:], self.centres).unsqueeze(1)], dim=1)
+
+    def branch(self, x: torch.Tensor, subgoal: torch.Tensor) -> torch.Tensor:
+        """(B, outs) raw outputs of the subgoal's branch: (vx, vy, omega), or (vx, vy, omega logits...)."""
         x = (x - self.mean) / self.std
         for i, conv in enumerate(self.convs):
             x = conv(x)
@@ -121,8 +142,58 @@ class NavNet(nn.Module):
             x = F.relu(x)
         f = torch.cat([x.flatten(1), subgoal], dim=1)
         h = F.relu(self.fc(f))
-        out = self.heads(h).view(-1, len(SUBGOALS), 3)
+        out = self.heads(h).view(-1, len(SUBGOALS), self.outs)
         return (out * subgoal.unsqueeze(2)).sum(1)
+
+
+def decode_omega(logits: torch.Tensor, centres: torch.Tensor) -> torch.Tensor:
+    """(B, bins) logits -> (B,) omega: probability-weighted mean of the most likely bin and its two
+    neighbours (one mode, not the mean of all: see the module docstring)."""
+    p = torch.softmax(logits, dim=1)
+    k = p.argmax(dim=1, keepdim=True)
+    idx = torch.arange(p.shape[1], device=p.device).unsqueeze(0)
+    w = p * ((idx - k).abs() <= 1)
+    return (w * centres).sum(1) / w.sum(1).clamp_min(1e-9)
+
+
+#: a mode of the omega distribution stays chosen while its mass is at least this fraction of the top one's
+KEEP_MODE = 0.4
+
+
+def choose_omega(logits: np.ndarray, centres: np.ndarray, previous: float | None = None,
+                 keep: float = KEEP_MODE) -> float:
+    """Run-time omega from one row of bin logits, *sticking to the way it already turns*: of the modes
+    (local maxima) whose mass (the bin and its neighbours) is at least ``keep`` times the largest, the one
+    nearest ``previous`` (the omega chosen one step before; None: the largest), decoded as in
+    :func:`decode_omega`.  Plain argmax flips between two equally likely turns from one frame to the next
+    and the robot wiggles in place; remembering the choice (the behavior's memory, reset with it) turns
+    it all the way round until the door makes the other way unlikely."""
+    z = np.asarray(logits, np.float64).reshape(-1)
+    p = np.exp(z - z.max())
+    p /= p.sum()
+    pad = np.concatenate([[0.0], p, [0.0]])
+    mass = pad[:-2] + pad[1:-1] + pad[2:]
+    modes = [k for k in range(len(p)) if pad[k + 1] >= pad[k] and pad[k + 1] >= pad[k + 2]]
+    top = max(modes, key=lambda k: mass[k])
+    k = top
+    if previous is not None:
+        ok = [m for m in modes if mass[m] >= keep * mass[top]]
+        k = min(ok, key=lambda m: (abs(float(centres[m]) - previous), -mass[m]))
+    lo, hi = max(k - 1, 0), min(k + 2, len(p))
+    return float((p[lo:hi] * centres[lo:hi]).sum() / max(p[lo:hi].sum(), 1e-12))
+
+
+def two_hot(omega: torch.Tensor, centres: torch.Tensor) -> torch.Tensor:
+    """(B,) scaled omega in [-1, 1] -> (B, bins) soft label on the two nearest centres whose mean is omega."""
+    bins = len(centres)
+    pos = (omega.clamp(-1.0, 1.0) + 1.0) / 2.0 * (bins - 1)
+    lo = pos.floor().clamp(0, bins - 2)
+    frac = (pos - lo).unsqueeze(1)
+    lo = lo.long().unsqueeze(1)
+    t = torch.zeros(len(omega), bins, dtype=omega.dtype, device=omega.device)
+    t.scatter_(1, lo, 1.0 - frac)
+    t.scatter_add_(1, lo + 1, frac)
+    return t
 
 
 def to_command(out: np.ndarray) -> tuple[float, float, float]:

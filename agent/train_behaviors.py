@@ -43,14 +43,16 @@ from agent.vocabulary import BEHAVIORS, FAMILY_OF, SUBGOALS
 MODELS: tuple[str, ...] = ("cf", "io", "oo", "ch", "cc", "oio")
 
 #: per family: frame stack (memory) and default epochs.  oo and oio start anywhere in an office.
+#: oo and oio choose a way to turn (omega bins, see agent.models) instead of averaging left and right.
 CONFIG: dict[str, dict[str, int]] = {
-    "cf": {"frames": 1, "stride": 1, "epochs": 12},
-    "io": {"frames": 1, "stride": 1, "epochs": 12},
-    "oo": {"frames": 4, "stride": 3, "epochs": 12},
-    "ch": {"frames": 1, "stride": 1, "epochs": 12},
-    "cc": {"frames": 1, "stride": 1, "epochs": 12},
-    "oio": {"frames": 4, "stride": 3, "epochs": 12},
+    "cf": {"frames": 1, "stride": 1, "epochs": 12, "omega_bins": 0},
+    "io": {"frames": 1, "stride": 1, "epochs": 12, "omega_bins": 0},
+    "oo": {"frames": 4, "stride": 3, "epochs": 12, "omega_bins": 15},
+    "ch": {"frames": 1, "stride": 1, "epochs": 12, "omega_bins": 0},
+    "cc": {"frames": 1, "stride": 1, "epochs": 12, "omega_bins": 0},
+    "oio": {"frames": 4, "stride": 3, "epochs": 12, "omega_bins": 15},
 }
+OMEGA_CE = 0.1      # weight of the omega cross-entropy next to the vx/vy MSE
 WIDTH = 16          # first conv's channels (see agent.models.NavNet); inference ~1 ms on one core
 BATCH = 256
 LR = 1e-3
@@ -159,6 +161,19 @@ def evaluate(net, d: dict, idx: np.ndarray, batch: int = 1024) -> dict[str, floa
             "rmse_omega": float(rmse[2]), "frames": int(len(idx))}
 
 
+def step_loss(net, x, g, y):
+    """Training loss of one batch: MSE of the scaled velocities, or with omega bins MSE of (vx, vy)
+    plus OMEGA_CE x the cross-entropy of omega's two-hot label."""
+    import torch
+    from agent.models import two_hot
+    out = net.branch(x, g)
+    if not net.omega_bins:
+        return ((out - y) ** 2).mean()
+    mse = ((out[:, :2] - y[:, :2]) ** 2).mean()
+    ce = -(two_hot(y[:, 2], net.centres) * torch.log_softmax(out[:, 2:], dim=1)).sum(1).mean()
+    return mse + OMEGA_CE * ce
+
+
 def loss_plot(path: Path, title: str, train: list[float], val: list[float], best: int | None) -> Path:
     """Train and validation loss per epoch (log scale) as a PNG, drawn with Pillow."""
     from PIL import Image, ImageDraw
@@ -195,7 +210,8 @@ def loss_plot(path: Path, title: str, train: list[float], val: list[float], best
 
 def train(model: str, data: str | Path, out: str | Path, epochs: int | None = None, seed: int = 0, *,
           width: int = WIDTH, frames: int | None = None, stride: int | None = None, batch: int = BATCH,
-          lr: float = LR, flip: bool = True, max_shards: int | None = None, progress: bool = True) -> dict[str, Any]:
+          lr: float = LR, flip: bool = True, max_shards: int | None = None, omega_bins: int | None = None,
+          progress: bool = True) -> dict[str, Any]:
     """Train family ``model`` on ``data``; write weights, loss plot and report to ``out``; return the report."""
     import torch
     from tqdm import tqdm
@@ -208,6 +224,7 @@ def train(model: str, data: str | Path, out: str | Path, epochs: int | None = No
     frames = cfg["frames"] if frames is None else frames
     stride = cfg["stride"] if stride is None else stride
     epochs = cfg["epochs"] if epochs is None else int(epochs)
+    omega_bins = cfg["omega_bins"] if omega_bins is None else int(omega_bins)
     if epochs < 1:
         raise BehavenavError(f"epochs must be >= 1, got {epochs}")
     out = Path(out)
@@ -221,7 +238,7 @@ def train(model: str, data: str | Path, out: str | Path, epochs: int | None = No
 
     torch.manual_seed(seed)
     torch.use_deterministic_algorithms(True)
-    net = NavNet(frames, stride, width)
+    net = NavNet(frames, stride, width, omega_bins=omega_bins)
     px = d["x"][np.unique(d["stack"][tr])].astype(np.float64) / 4.0
     mean, std = float(px.mean()), float(px.std())
     del px
@@ -241,7 +258,7 @@ def train(model: str, data: str | Path, out: str | Path, epochs: int | None = No
         for k in range(0, len(order), batch):
             rows = order[k:k + batch]
             x, g, y = _batch(d, rows, SCALE, rng.random(len(rows)) < 0.5 if flip else None)
-            loss = ((net(x, g) - y) ** 2).mean()
+            loss = step_loss(net, x, g, y)
             opt.zero_grad(set_to_none=True)
             loss.backward()
             opt.step()
@@ -267,7 +284,9 @@ def train(model: str, data: str | Path, out: str | Path, epochs: int | None = No
         else " ".join(shlex.quote(a) for a in sys.argv),
         "family": model, "behaviors": behaviors_of(model), "data": [str(p) for p in datasets(data)],
         "seed": seed, "epochs": epochs, "mirror_augmentation": flip, "best_epoch": best_epoch + 1, "batch": batch, "lr": lr,
-        "optimizer": "Adam, cosine decay", "loss": "MSE of (vx/MAX_VX, vy/MAX_VY, omega/MAX_OMEGA)",
+        "optimizer": "Adam, cosine decay", "omega_bins": omega_bins,
+        "loss": "MSE of (vx/MAX_VX, vy/MAX_VY, omega/MAX_OMEGA)" if not omega_bins else
+        f"MSE of (vx/MAX_VX, vy/MAX_VY) + {OMEGA_CE} x cross-entropy of omega/MAX_OMEGA's two-hot bins",
         "image_mean": mean, "image_std": std,
         "train_frames": int(len(tr)), "val_frames": int(len(va)),
         "dagger_frames": int(d["dagger"].sum()), "dagger_repeat": DAGGER_REPEAT,
@@ -409,9 +428,13 @@ def main(argv: list[str] | None = None) -> int:
     d.add_argument("--seed", type=int, default=100)
     d.add_argument("--beta", type=float, default=0.2, help="chance per step that the expert drives")
     d.add_argument("--offices", type=int, default=16)
+    d.add_argument("--maps", type=int, default=50, help="training buildings to draw from (default 50)")
+    d.add_argument("--shard-episodes", type=int, default=8,
+                   help="episodes per shard; each shard is one building (fewer: more buildings; default 8)")
     a = ap.parse_args(argv)
     try:
-        print(json.dumps(dagger(a.family, a.weights, a.out, a.episodes, a.seed, a.beta, offices=a.offices)))
+        print(json.dumps(dagger(a.family, a.weights, a.out, a.episodes, a.seed, a.beta, a.maps, a.offices,
+                                a.shard_episodes)))
     except BehavenavError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -25,7 +25,7 @@ def weights(tmp_path):
 def test_eval_cli_writes_the_json(weights, tmp_path, capsys):
     out = tmp_path / "res.json"
     rc = main(["eval", "behaviors", "--behavior", "cf", "--trials", "1", "--weights", str(weights),
-               "--json", str(out), "--buildings", "2", "--offices", "8", "--quiet"])
+               "--json", str(out), "--buildings", "2", "--offices", "8", "--quiet", "--png-dir", str(tmp_path / "png")])
     assert rc == 0
     res = json.loads(out.read_text())
     assert set(res["behaviors"]) == {"cf"}
@@ -35,6 +35,26 @@ def test_eval_cli_writes_the_json(weights, tmp_path, capsys):
     assert split_of(t["building"]) == "eval" and t["steps"] >= 1 and t["steps"] <= t["limit"]
     text = capsys.readouterr().out
     assert "cf" in text and "paper" in text
+    assert len(t["path"]) == t["steps"] + 1 and len(t["goal"]) == 3
+    pngs = sorted((tmp_path / "png").glob("*.png"))                 # one picture per failed trial
+    assert len(pngs) == sum(not r["success"] for r in res["trials"])
+
+
+def test_failure_pictures_show_the_trajectory(tmp_path):
+    from PIL import Image
+    from agent.eval_behaviors import _plan, failure_pngs
+    from sim.splits import building_seed
+    b = building_seed("eval", 0)
+    plan = _plan(b, 8)[0]
+    o = plan.offices[0]
+    x, y = (o.rect.x0 + o.rect.x1) / 2, (o.rect.y0 + o.rect.y1) / 2
+    trial = {"success": False, "behavior": "oor", "index": 3, "building": b, "offices": 8, "edge": ["O1", "EO1r"],
+             "steps": 2, "collisions": 0, "start": [x, y, 0.0], "goal": [x + 1, y, 0.0],
+             "path": [(x, y), (x + 0.2, y), (x + 0.4, y)]}
+    (png,) = failure_pngs([trial, {**trial, "success": True, "index": 4}], tmp_path)
+    assert png.name == "oor-003.png"
+    with Image.open(png) as im:
+        assert 100 < im.width < 2000 and im.height > 100
 
 
 def test_trials_cycle_over_a_familys_behaviors_on_eval_buildings():

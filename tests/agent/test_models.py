@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import torch
 
-from agent.models import IN_H, IN_W, SCALE, FrameStack, NavNet, pool, pool_sum_u16, to_command
+from agent.models import IN_H, IN_W, SCALE, FrameStack, NavNet, choose_omega, decode_omega, pool, pool_sum_u16, to_command, two_hot
 from sim.robot import IMAGE_HEIGHT, IMAGE_WIDTH, MAX_OMEGA, MAX_VX, MAX_VY
 
 
@@ -55,9 +55,48 @@ def test_arch_round_trip_and_bad_arch():
     net = _net(4, 3, 6, 10)
     again = NavNet.from_arch(net.arch())
     again.load_state_dict(net.state_dict())
-    assert again.arch() == net.arch() == {"net": "NavNet", "frames": 4, "stride": 3, "width": 6, "hidden": 10}
+    assert again.arch() == net.arch() == {"net": "NavNet", "frames": 4, "stride": 3, "width": 6, "hidden": 10,
+                                          "omega_bins": 0}
     with pytest.raises(ValueError):
         NavNet.from_arch({"net": "Other"})
+    old = {"net": "NavNet", "frames": 1, "stride": 1, "width": 4, "hidden": 8}      # weight files before bins
+    assert NavNet.from_arch(old).omega_bins == 0
+    binned = NavNet(2, 1, 4, 8, omega_bins=7)
+    assert NavNet.from_arch(binned.arch()).omega_bins == 7
+    with pytest.raises(ValueError):
+        NavNet(1, 1, 4, 8, omega_bins=1)
+
+
+def test_two_hot_labels_average_to_omega_and_decode_back():
+    centres = torch.linspace(-1, 1, 15)
+    omega = torch.tensor([-1.0, -0.61, 0.0, 0.33, 0.999, 1.0, 1.7])
+    t = two_hot(omega, centres)
+    assert torch.allclose(t.sum(1), torch.ones(len(omega)))
+    assert torch.allclose((t * centres).sum(1), omega.clamp(-1, 1), atol=1e-6)
+    assert ((t > 0).sum(1) <= 2).all()
+    assert torch.allclose(decode_omega(torch.log(t + 1e-12), centres), omega.clamp(-1, 1), atol=1e-5)
+
+
+def test_a_two_way_choice_decodes_to_one_way_not_to_zero():
+    """Turn hard left or hard right, nearly equally likely: the mean would be ~0 (the deadlock), the mode
+    is one of them."""
+    centres = torch.linspace(-1, 1, 15)
+    logits = torch.full((2, 15), -20.0)
+    logits[0, 0], logits[0, -1] = 0.0, 0.1
+    logits[1, 0], logits[1, -1] = 0.1, 0.0
+    got = decode_omega(logits, centres)
+    assert got[0] > 0.95 and got[1] < -0.95
+
+
+def test_binned_net_outputs_velocities_and_fuses():
+    torch.manual_seed(0)
+    net = NavNet(2, 1, 4, 8, omega_bins=9).eval()
+    x = torch.rand(3, 2, IN_H, IN_W) * 255
+    g = torch.eye(3)
+    out = net(x, g)
+    assert out.shape == (3, 3) and (out[:, 2].abs() <= 1.0).all()
+    assert net.branch(x, g).shape == (3, 2 + 9)
+    assert torch.allclose(net.fused()(x, g), out, atol=1e-5)
 
 
 def test_to_command_scales_and_clips_to_the_robot_limits():
@@ -89,3 +128,28 @@ def test_fused_net_gives_the_same_outputs():
     with torch.no_grad():
         assert torch.allclose(net(x, g), net.fused()(x, g), atol=1e-4)
     assert not any(isinstance(m, torch.nn.BatchNorm2d) for m in net.fused().modules())
+
+
+def test_run_time_omega_sticks_to_the_way_it_turns_until_that_way_is_unlikely():
+    centres = np.linspace(-1, 1, 15)
+    z = np.full(15, -20.0)
+    z[0], z[-1] = 0.0, 0.3                                  # right a bit more likely than left
+    assert choose_omega(z, centres) > 0.95                  # no memory: the most likely way
+    assert choose_omega(z, centres, previous=-0.8) < -0.95  # turning left already: keep turning left
+    z[0] = -3.0                                             # left has become unlikely: give it up
+    assert choose_omega(z, centres, previous=-0.8) > 0.95
+    one = np.full(15, -20.0)
+    one[9] = 0.0
+    assert choose_omega(one, centres, previous=-1.0) == pytest.approx(centres[9], abs=1e-6)
+
+
+def test_a_binned_behavior_remembers_its_turn_and_forgets_it_on_reset():
+    from agent.behaviors import Behavior
+    torch.manual_seed(0)
+    net = NavNet(1, 1, 4, 8, omega_bins=9).eval()
+    b = Behavior("oor", net.fused())
+    img = np.zeros((IMAGE_HEIGHT, IMAGE_WIDTH), np.uint8)
+    first = b.act(img)
+    assert b._omega is not None and abs(first[2]) <= MAX_OMEGA
+    b.reset()
+    assert b._omega is None

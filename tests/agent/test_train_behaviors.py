@@ -98,6 +98,26 @@ def test_a_tiny_net_overfits_a_tiny_batch():
     assert losses[-1] < 0.05 * losses[0]
 
 
+def test_binned_omega_loss_learns_a_two_way_choice_without_averaging_it():
+    """Same image, labels hard left and hard right (the blank-wall case): MSE learns omega ~ 0, the binned
+    head learns both modes and its decoded omega commits to one of them."""
+    from agent.train_behaviors import step_loss
+    torch.manual_seed(0)
+    net = NavNet(frames=1, stride=1, width=4, hidden=16, omega_bins=9)
+    x = (torch.rand(1, 1, 60, 80) * 255).repeat(16, 1, 1, 1)
+    g = torch.eye(3)[[2] * 16]
+    y = torch.zeros(16, 3)
+    y[:, 2] = torch.tensor([1.0, -1.0] * 8)
+    opt = torch.optim.Adam(net.parameters(), lr=3e-3)
+    for _ in range(150):
+        loss = step_loss(net, x, g, y)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    with torch.no_grad():
+        assert abs(float(net.eval()(x[:1], g[:1])[0, 2])) > 0.9
+
+
 def test_unknown_model_and_missing_data(tmp_path):
     with pytest.raises(BehavenavError, match="unknown"):
         train("xx", tmp_path, tmp_path, 1, 0)
