@@ -373,7 +373,7 @@ def _enter(step: Enter, gi: GraphIndex, node: str, back, start: str) -> list[Seg
         same_door = step.side is None or _SIDE_DOOR.get(step.side) == (back,)
         if node != start and same_door and (match is None or node in match):
             # "Room-1 will be on the right ... It's the last room on the right": the same door again
-            segs.append(Segment((), node, back, (match[node] if match else 0) + 10, "already there"))
+            segs.append(Segment((), node, back, _place_pen(gi, match, node) if match else 10, "already there"))
         t = gi.out[node].get("oio")
         if t is not None and (match is None or t in match) and step.side in ("across", "straight", None):
             pen = _place_pen(gi, match, t) + (0 if step.side else 20)

@@ -181,3 +181,16 @@ def test_no_detour_through_a_room(building):
                     building, "O3")
     assert out["plan"] == [["O3", "oio", "O4"]] and out["goal"] == "O4"
     assert any("shortest way" in note for note in out["notes"])
+
+
+def test_across_the_hall_from_a_room_is_the_door_opposite():
+    """People call a corridor a hall: 'exit, walk straight across the hall, enter the office' from A
+    is the office facing A (B), not an office past a real hall crossing (C)."""
+    g = nx.DiGraph()
+    for u, b, v in [("A", "oio", "B"), ("B", "oio", "A"), ("A", "oor", "P1"), ("P1", "cf", "P2"),
+                    ("P2", "chs", "P3"), ("P3", "cf", "P4"), ("P4", "iol", "C")]:
+        g.add_edge(u, v, behavior=b)
+    for n in g.nodes:
+        g.nodes[n].update(kind="office", name=f"Office-{n}") if len(n) == 1 else g.nodes[n].update(kind="point")
+    out = translate("Exit the office, walk straight across the hall, enter the office.", g, "A")
+    assert out["plan"] == [["A", "oio", "B"]], out
