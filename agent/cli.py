@@ -21,6 +21,8 @@ COMMANDS: dict[str, str] = {
     "train": "agent.cli_train",
     "eval": "agent.cli_eval",
     "go": "agent.cli_go",
+    "repl": "agent.cli_repl",
+    "replay": "agent.cli_replay",
 }
 
 _HELP = {
@@ -31,6 +33,8 @@ _HELP = {
     "train": "train behaviors and perception models from a dataset",
     "eval": "evaluate behaviors, perception or missions on unseen buildings",
     "go": "plan a mission between two places and execute it by vision",
+    "repl": "type directions in English, watch the robot follow them",
+    "replay": "replay REPL transcripts headless and check their outcomes",
 }
 
 

@@ -1,18 +1,22 @@
 """``behavenav demo``: the main job in one command.
 
 Generates the default building, draws its map, gives the robot a direction in English, parses and
-grounds it on the behavioral graph, runs it in PyBullet, and prints what happened.
-
-Until the learned behaviors are trained and shipped, the plan is driven by the expert (ground truth:
-RRT* + spline + controller), and the output says so.
+grounds it on the behavioral graph, drives it in PyBullet with the vision executor (learned behaviors,
+place and landmark detectors: camera images only), and prints what happened.  ``--executor expert``
+drives the same plan with the ground-truth expert instead, the yardstick.
 """
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from pathlib import Path
 
 from agent.errors import BehavenavError
+
+#: the default direction: a short tour of the default building (a turn, doors counted, a hall crossed)
+DEFAULT_DIRECTION = ("Leave the office and turn left. Cross the hall and take the exit on the left. "
+                     "Office 9 is the first door on the left.")
 
 
 def register(subparsers) -> argparse.ArgumentParser:
@@ -22,7 +26,10 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--offices", type=int, default=16, metavar="K", help="offices in the building (default 16)")
     p.add_argument("--start", default="O1", metavar="OFFICE", help="where the robot stands (default O1)")
     p.add_argument("--direction", default=None, metavar="TEXT",
-                   help="the direction to follow (default: a description of the route to the farthest office)")
+                   help="the direction to follow (default: a route through the hall of the default building; "
+                        "on other buildings, a description of the route to the farthest office)")
+    p.add_argument("--executor", choices=("auto", "vision", "expert"), default="auto",
+                   help="vision (camera images only, default where installed) or expert (ground truth)")
     p.add_argument("--out", default="behavenav-demo", metavar="DIR", help="where to write the PNGs (default ./behavenav-demo)")
     p.set_defaults(func=run)
     return p
@@ -40,74 +47,61 @@ def _out_dir(path: str) -> Path:
     return out
 
 
-def run(args: argparse.Namespace) -> int:
-    from agent.ground_truth import behavioral_graph
-    from agent.graph import format_triplet
-    from agent.planner import activations, check_place, plan_route
+def _default_direction(robot) -> str:
+    from agent.planner import activations, plan_route
     from grammar.describe import describe
-    from grammar.translate import translate
-    from sim.floorplan import generate
-    from sim.map_png import save_map_png
-    from sim.oracle import run_plan
+    b = robot.building
+    if (b.seed, b.offices, robot.start) == (0, 16, "O1"):
+        return DEFAULT_DIRECTION
+    far = max((o for o in b.offices_ids() if o != robot.start),
+              key=lambda o: (activations(plan_route(b.graph, robot.start, o)), o))
+    return describe(plan_route(b.graph, robot.start, far), b.graph)
+
+
+def _write(text: str) -> None:
+    sys.stdout.write(text)
+    sys.stdout.flush()
+
+
+def run(args: argparse.Namespace) -> int:
+    from agent.api import Building, DirectionError, Robot
+    from agent.planner import activations
+    from agent.graph import format_triplet
+    from agent.repl import LiveProgress
 
     t0 = time.time()
     out = _out_dir(args.out)
-    floor = generate(args.seed, offices=args.offices)
-    graph = behavioral_graph(floor)
-    check_place(graph, args.start, "start office")
-    if graph.nodes[args.start].get("kind") != "office":
-        raise BehavenavError(f"--start must be an office (e.g. O1), got {args.start} ({graph.nodes[args.start].get('kind')})")
-    w, h = floor.size
-    print(f"building    seed {args.seed}: {len(floor.offices)} offices, {len(floor.corridors)} corridors, "
-          f"{len(floor.junctions)} junctions, {len(floor.halls)} hall{'s' if len(floor.halls) != 1 else ''}, {w:.0f} m x {h:.0f} m")
-    save_map_png(floor, out / "map.png", graph=graph)
-    print(f"map         {out / 'map.png'}")
-
-    direction = args.direction
-    if direction is None:   # the farthest office, in activations, makes the most telling route
-        far = max((o.id for o in floor.offices if o.id != args.start),
-                  key=lambda o: (activations(plan_route(graph, args.start, o)), o))
-        direction = describe(plan_route(graph, args.start, far), graph)
-    print(f"robot       in {args.start}")
-    print(f'direction   "{direction}"')
-    result = translate(direction, graph, args.start)
-    if result["error"]:
-        print(f"parse       could not follow it: {result['error']}")
-        print("outcome     the robot did not move")
-        return 1
-    plan = [tuple(t) for t in result["plan"]]
-    print(f"plan        {len(plan)} triplets, {activations(plan)} activations, goal {result['goal']}"
-          + ("  (ambiguous: best reading chosen)" if result.get("ambiguous") else ""))
-    for t in plan:
-        print(f"              {format_triplet(t)}")
-
-    office = floor.office(args.start)
-    x, y = office.rect.center
-    start = (x, y, 0.0)
-    print("executing   with the expert (ground-truth behaviors; learned behaviors are not shipped yet)")
-
-    def progress(act, event: str) -> None:
-        if event == "end":
-            span = f"{act.triplets[0][0]} -> {act.triplets[-1][2]}"
-            print(f"  {act.behavior:<4} {span:<22} {act.steps:4d} steps  {'ok' if act.success else 'FAILED'}")
-
-    run_ = run_plan(floor, graph, plan, start, seed=args.seed, on_activation=progress)
-    where = floor.place_type_at(*run_.final_pose[:2])
-    goal_office = result["goal"]
-    inside = goal_office in {o.id for o in floor.offices} and \
-        floor.region_at(*run_.final_pose[:2]) == 2 + [o.id for o in floor.offices].index(goal_office)
-    save_map_png(floor, out / "route.png", trajectory=run_.trajectory,
-                 title=f"seed {args.seed}: {args.start} -> {goal_office}: \"{direction}\"")
-    _save_view(floor, run_.final_pose, out / "view.png")
-    print(f"route       {out / 'route.png'}   first-person view at the end: {out / 'view.png'}")
-    ok = run_.success and (inside or goal_office not in {o.id for o in floor.offices})
-    print(f"outcome     {'reached ' + str(goal_office) if ok else 'FAILED'} (robot is in a{'n' if where == 'office' else ''} "
-          f"{where}, {sum(a.steps for a in run_.activations)} steps) in {time.time() - t0:.1f} s")
-    return 0 if ok else 1
-
-
-def _save_view(floor, pose, path: Path) -> None:
-    from sim.world import World, save_view_png
-    with World(floor) as world:
-        world.reset_robot(*pose)
-        save_view_png(world, path, scale=3)
+    if args.offices < 1:
+        raise BehavenavError(f"--offices must be a positive number of offices, got {args.offices}")
+    building = Building.generate(args.seed, args.offices)
+    print(f"building    {building.describe()}")
+    with Robot(building, args.start, executor=args.executor, seed=args.seed) as robot:
+        robot.save_map(out / "map.png", title=f"seed {args.seed}: the robot starts in {args.start}")
+        print(f"map         {out / 'map.png'}")
+        direction = args.direction or _default_direction(robot)
+        print(f"robot       in {args.start}")
+        print(f'direction   "{direction}"')
+        try:
+            found = robot.translate(direction)
+        except DirectionError as exc:
+            print(f"parse       could not follow it: {exc}")
+            print("outcome     the robot did not move")
+            return 1
+        plan = [tuple(t) for t in found["plan"]]
+        print(f"plan        {len(plan)} triplets, {activations(plan)} activations, goal {found['goal']}"
+              + ("  (ambiguous: best reading chosen)" if found.get("ambiguous") else ""))
+        for t in plan:
+            print(f"              {format_triplet(t)}")
+        how = {"vision": "the vision executor (camera images only: learned behaviors, pd, lmpd)",
+               "expert": "the expert (ground truth: RRT* + spline + controller; not vision)"}[robot.executor]
+        print(f"executing   with {how}")
+        live = LiveProgress(_write)
+        mission = robot.run(plan, direction=direction, on_event=live)
+        live.close()
+        robot.save_map(out / "route.png", title=f"seed {args.seed}: {args.start} -> {mission.goal}: \"{direction}\"")
+        robot.save_view(out / "view.png")
+        print(f"route       {out / 'route.png'}   first-person view at the end: {out / 'view.png'}")
+        r = mission.result
+        print(f"outcome     {'SUCCESS' if mission.reached else 'FAILURE'}: {mission.why} (believed {r.believed_place or 'lost'}, "
+              f"really at {r.true_place}, {r.steps} steps) in {time.time() - t0:.1f} s")
+        return 0 if mission.reached else 1
