@@ -590,7 +590,9 @@ def _lmpd_forward(net, images):
 
 def train_lmpd(data, out, epochs: int | None, seed: int, arch: dict | None = None, keys_per_place: int = 1,
                max_places: int = 12, queries: int = 24, lr: float = 2e-3, progress: bool = True, teacher: float = 0.4,
-               steps_per_epoch: int | None = None) -> dict:
+               steps_per_epoch: int | None = None, init: str | Path | None = None) -> dict:
+    """Episodic training of lmpd (module docstring).  ``init``: an lmpd weight file to continue from
+    (its architecture and normalisation are kept; teacher forcing is then not needed: pass teacher=0)."""
     import torch
     import torch.nn.functional as F
     from tqdm import tqdm
@@ -600,11 +602,19 @@ def train_lmpd(data, out, epochs: int | None, seed: int, arch: dict | None = Non
     epochs = epochs or DEFAULT_EPOCHS["lmpd"]
     rng = _seed_everything(seed)
     arch = {**LMPD_ARCH, **(arch or {})}
+    start = None
+    if init is not None:
+        from agent.weights import load_state, load_weights
+        start = load_weights(Path(init), "lmpd")
+        arch = dict(start["arch"])
     net = LandmarkNet(**arch)
     train_b = read_perception_data(data, "train")
     val_b = read_perception_data(data, "val")
-    sample = np.concatenate([b["rgb"][:: max(1, len(b["rgb"]) // 50)] for b in train_b]).reshape(-1, 3).astype(np.float64)
-    net.norm.set_stats(sample.mean(0), sample.std(0))
+    if start is not None:
+        load_state(net, start, Path(init))
+    else:
+        sample = np.concatenate([b["rgb"][:: max(1, len(b["rgb"]) // 50)] for b in train_b]).reshape(-1, 3).astype(np.float64)
+        net.norm.set_stats(sample.mean(0), sample.std(0))
     blds = [_LmpdBuilding(b, net.grid) for b in train_b]
     blds = [b for b in blds if len(b.tours) >= 2 and len(b.pos) > 0 and len(b.neg) > 0]
     if not blds:
@@ -684,7 +694,8 @@ def train_lmpd(data, out, epochs: int | None, seed: int, arch: dict | None = Non
     seconds = round(time.time() - t0, 1)
     meta = {"data": str(data), "epochs": epochs, "steps": steps, "seed": seed, "validation": validation,
             "seconds": seconds, "mean": net.norm.mean.flatten().tolist(), "std": net.norm.std.flatten().tolist(),
-            "keys_per_place": keys_per_place, "train_designs": "design % 5 != 0",
+            "keys_per_place": keys_per_place, "train_designs": "design % 5 != 0", "lr": lr, "teacher": teacher,
+            "init": str(init) if init is not None else None,
             "command": f"behavenav train --model lmpd --data {data} --out {out} --epochs {epochs} --seed {seed}"}
     path = save_weights(out / "lmpd.pt", "lmpd", arch, net.state_dict(), meta)
     plot = _plot(out / "lmpd-loss.png", {"train cross-entropy (smoothed)": (list(range(1, len(losses) + 1)), _smooth(losses)),

@@ -100,3 +100,14 @@ def test_training_is_deterministic(tiny_data, tmp_path):
     b = train_pd(tiny_data, tmp_path / "b", 1, 3, progress=False)
     sa, sb = load_weights(a["weights"], "pd")["state"], load_weights(b["weights"], "pd")["state"]
     assert all(torch.equal(sa[k], sb[k]) for k in sa)
+
+
+def test_lmpd_training_continues_from_a_weight_file(tiny_data, tmp_path):
+    from agent.train_perception import train_lmpd
+    a = train_lmpd(tiny_data, tmp_path / "a", 1, 0, progress=False, steps_per_epoch=2)
+    b = train_lmpd(tiny_data, tmp_path / "b", 1, 0, progress=False, steps_per_epoch=1, init=a["weights"],
+                   teacher=0.0, lr=1e-4)
+    ca, cb = load_weights(a["weights"], "lmpd"), load_weights(b["weights"], "lmpd")
+    assert cb["arch"] == ca["arch"] and cb["meta"]["init"] == a["weights"]
+    assert torch.equal(ca["state"]["norm.mean"], cb["state"]["norm.mean"])         # normalisation kept
+    assert not torch.equal(ca["state"]["key.weight"], cb["state"]["key.weight"])   # and trained further
