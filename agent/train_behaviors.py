@@ -15,6 +15,10 @@
 * **Mirror augmentation**: each training frame is flipped left-right with probability 1/2 (vy and omega
   negated, left/right subgoals swapped: ``ool`` mirrored is an ``oor``): the buildings have no handedness,
   so this doubles the data for free and balances left and right turns.
+* **Omega as a choice** for ``oo`` and ``oio`` (``CONFIG[...]["omega_bins"]``, see ``agent.models``):
+  vx and vy are regressed (MSE), omega is classified into bins (cross-entropy on a two-hot label, weight
+  ``OMEGA_CE``), so that "turn left" and "turn right" in front of a blank wall stay two modes instead of
+  averaging to a deadlock; at run time :class:`agent.behaviors.Behavior` keeps to the mode it chose.
 * Images are normalised by the mean/std of the training frames (stored in the net).  Adam, batches of
   256, batch norm after every convolution but the last, as in the paper; the learning rate starts at
   1e-3 (not the paper's 1e-4: with the few epochs a CPU affords, 1e-4 had not converged) and decays
