@@ -23,6 +23,7 @@ COMMANDS: dict[str, str] = {
     "go": "agent.cli_go",
     "repl": "agent.cli_repl",
     "replay": "agent.cli_replay",
+    "explore": "agent.cli_explore",
 }
 
 _HELP = {
@@ -35,6 +36,7 @@ _HELP = {
     "go": "plan a mission between two places and execute it by vision",
     "repl": "type directions in English, watch the robot follow them",
     "replay": "replay REPL transcripts headless and check their outcomes",
+    "explore": "let the robot explore a building by itself and score the graph it learns",
 }
 
 

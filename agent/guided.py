@@ -57,6 +57,9 @@ class GraphRecorder:
     conflicts: list[str] = field(default_factory=list)
     _doors: dict[tuple[str, str], str] = field(default_factory=dict)
     _alias: dict[str, str] = field(default_factory=dict)
+    unnamed_keys: frozenset = frozenset()        # door keys that name nothing yet (the explorer's start office)
+    merge_doors: bool = False     # two door points followed by one decision point are one (exploration:
+                                  # a picture not recognised from the other way round was written twice)
     _count: int = 0
 
     # ---------------------------------------------------------------- places
@@ -108,7 +111,8 @@ class GraphRecorder:
 
     def _named(self, node: str) -> bool:
         a = self.graph.nodes[node]
-        return any(a.get(k) is not None for k in ("place", "landmark")) or bool(a.get("doors"))
+        return (any(a.get(k) is not None for k in ("place", "landmark"))
+                or any(k not in self.unnamed_keys for k in (a.get("doors") or {})))
 
     # ---------------------------------------------------------------- edges
     def add(self, u: str, behavior: str, v: str) -> str:
@@ -129,7 +133,8 @@ class GraphRecorder:
                     if not self._named(u):
                         self.merge(w, u)
                         return self.resolve(v)
-                    if not self._named(w):
+                    if not self._named(w) or (self.merge_doors and self.graph.nodes[u].get("doors")
+                                                and self.graph.nodes[w].get("doors")):
                         self.merge(u, w)
                         return self.resolve(v)
                     self.conflicts.append(f"{v} follows both {w} and {u} along the corridor")

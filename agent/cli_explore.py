@@ -1,0 +1,190 @@
+"""``behavenav explore``: the robot explores a building by itself, then its graph is scored.
+
+    behavenav explore --seed 1000000 --offices 8 --graph-out g.json --png diff.png --json score.json
+
+This is the caller's side, which owns the World: it puts the robot in an office, hands the explorer a
+:class:`sim.body.SimBody` (camera and commands only), and afterwards scores the learned graph against
+the ground truth with :mod:`agent.graph_score`.  To match the explorer's picture names (``L3``) to
+ground-truth places it replays, from the true poses it recorded, the views each picture was written
+from and reads which landmark covers the written image region in the segmentation mask.  None of this
+reaches the explorer.  ``--json`` writes ``{"precision", "recall", "per_behavior", "activations",
+"steps", "seconds", "untried", "failed", ...}``; ``--memory-out`` the lmpd memory (``.npz``).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+from agent.errors import BehavenavError
+
+DEFAULT_OFFICES = 8
+
+
+def register(subparsers) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "explore", help="explore a building with the robot's own behaviors and perception; score the graph",
+        description="The robot starts in an office and builds the behavioral graph of the building from "
+                    "its camera alone; the graph is then compared with the ground truth.")
+    p.add_argument("--seed", type=int, required=True, metavar="N", help="building seed")
+    p.add_argument("--offices", type=int, default=DEFAULT_OFFICES, metavar="K",
+                   help=f"offices in the building (default {DEFAULT_OFFICES})")
+    p.add_argument("--start", default="O1", metavar="OFFICE", help="office the robot starts in (default O1)")
+    p.add_argument("--graph-out", default=None, metavar="FILE", help="write the learned graph (.json or triplet text)")
+    p.add_argument("--memory-out", default=None, metavar="FILE", help="write the learned landmark memory (.npz)")
+    p.add_argument("--png", default=None, metavar="PATH", help="PNG of the differences from the ground truth")
+    p.add_argument("--json", default=None, metavar="PATH", help="write the score as JSON here")
+    p.add_argument("--max-activations", type=int, default=None, metavar="A",
+                   help="activation budget (default 30 per office + 60)")
+    p.add_argument("--max-steps", type=int, default=None, metavar="S",
+                   help="control-step budget (default 2500 per office + 5000)")
+    p.add_argument("--quiet", action="store_true", help="do not print each activation")
+    p.set_defaults(func=run)
+    return p
+
+
+class _PoseLog:
+    """Wraps a SimBody: the true pose after every command, for the scorer's landmark table only."""
+
+    def __init__(self, body, world) -> None:
+        self.body, self.world = body, world
+        self.poses = [tuple(world.pose())]
+
+    def observe(self):
+        return self.body.observe()
+
+    def act(self, vx: float, vy: float, omega: float):
+        fb = self.body.act(vx, vy, omega)
+        self.poses.append(tuple(self.world.pose()))
+        return fb
+
+
+def landmark_table(world, poses: list, writes: list[tuple[str, list[int], list[int]]]) -> dict[str, str]:
+    """Explorer picture name -> ground-truth place of the landmark under the written image regions."""
+    from agent.explore import region_box
+    lmp = {lm.id: lm.place for lm in world.plan.landmarks}
+    body_to_lm = {b: lid for lid, b in world.landmark_bodies.items()}
+    here = world.pose()
+    table: dict[str, str] = {}
+    try:
+        for name, frames, regions in writes:
+            votes: Counter = Counter()
+            for step, region in zip(frames, regions):
+                if step >= len(poses):
+                    continue
+                world.reset_robot(*poses[step])
+                _, seg = world.render()
+                x0, y0, x1, y1 = region_box(region, 8, 10)
+                ids, counts = np.unique(np.asarray(seg)[y0:y1, x0:x1], return_counts=True)
+                for b, n in zip(ids.tolist(), counts.tolist()):
+                    if b in body_to_lm:
+                        votes[lmp[body_to_lm[b]]] += n
+            if votes:
+                table[name] = votes.most_common(1)[0][0]
+    finally:
+        world.reset_robot(*here)
+    return table
+
+
+def explore_building(seed: int, offices: int = DEFAULT_OFFICES, start: str = "O1", *, max_activations=None,
+                     max_steps=None, on_event=None, pose_seed: int = 0) -> dict:
+    """Explore one building from ``start`` and score the result; returns the score dict plus
+    ``graph``, ``memory``, ``plan``, ``truth``, ``landmark_places`` (not JSON) under ``_objects``."""
+    import torch
+    from agent.explore import Explorer
+    from agent.graph_score import score_graph
+    from agent.ground_truth import behavioral_graph
+    from sim.body import SimBody
+    from sim.floorplan import generate
+    from sim.locate import office_start_pose
+    from sim.world import World
+    torch.set_num_threads(1)
+    plan = generate(seed, offices)
+    truth = behavioral_graph(plan)
+    if start not in truth or truth.nodes[start]["kind"] != "office":
+        raise BehavenavError(f"--start {start!r} is not an office of this building; offices are O1..O{offices}")
+    world = World(plan)
+    t0 = time.perf_counter()
+    try:
+        world.reset_robot(*office_start_pose(plan, start, pose_seed))
+        body = _PoseLog(SimBody(world), world)
+        writes: list = []
+
+        def events(e):
+            if e.kind == "wrote":
+                writes.append((e.place, list(e.frames), list(e.regions)))
+            if on_event:
+                on_event(e)
+
+        ex = Explorer(body, max_activations=max_activations or 30 * offices + 60,
+                      max_steps=max_steps or 2500 * offices + 5000, on_event=events)
+        res = ex.run()
+        seconds = time.perf_counter() - t0
+        table = landmark_table(world, body.poses, writes)
+    finally:
+        world.close()
+    score = score_graph(res.graph, truth, table)
+    score.update(activations=res.activations, steps=res.steps, seconds=round(seconds, 1), seed=seed,
+                 offices=offices, start=start, stopped_by=res.stopped_by, untried=res.untried,
+                 failed=res.failed, conflicts=res.conflicts, landmarks_written=len(res.memory),
+                 landmark_places=table)
+    score["_objects"] = {"graph": res.graph, "memory": res.memory, "plan": plan, "truth": truth,
+                         "trajectory": [p[:2] for p in body.poses]}
+    return score
+
+
+def _print_event(e) -> None:
+    if e.kind == "activation":
+        u, b, v = e.triplet
+        print(f"  {e.index:4d} {b:4s} {u} -> {v}  {e.steps} steps{'' if e.ok else '  (no result)'}", flush=True)
+    elif e.kind in ("lost", "relocalised"):
+        print(f"  {e.index:4d} {e.kind} {e.place or ''} {e.detail}", flush=True)
+    elif e.kind == "wrote":
+        print(f"  {e.index:4d} wrote {e.place}", flush=True)
+
+
+def run(args: argparse.Namespace) -> int:
+    from agent.graph import save_graph
+    if args.offices < 1:
+        raise BehavenavError(f"--offices must be a whole number >= 1, got {args.offices}")
+    for flag in ("max_activations", "max_steps"):
+        v = getattr(args, flag)
+        if v is not None and v < 1:
+            raise BehavenavError(f"--{flag.replace('_', '-')} must be >= 1, got {v}")
+    score = explore_building(args.seed, args.offices, args.start, max_activations=args.max_activations,
+                             max_steps=args.max_steps, on_event=None if args.quiet else _print_event)
+    objs = score.pop("_objects")
+    pct = lambda v: "-" if v is None else f"{100 * v:.1f}%"
+    print(f"explored seed {args.seed} ({args.offices} offices) from {args.start}: "
+          f"{score['activations']} activations, {score['steps']} steps, {score['seconds']} s, "
+          f"stopped: {score['stopped_by']}")
+    print(f"edges: precision {pct(score['precision'])}, recall {pct(score['recall'])} "
+          f"({score['edges']['correct']} right of {score['edges']['learned']} learned, "
+          f"{score['edges']['truth']} in the building); places: {score['places']['matched']} of "
+          f"{score['places']['truth']} found, {len(score['spurious_places'])} unmatched")
+    for b, r in score["per_behavior"].items():
+        print(f"  {b:4s} precision {pct(r['precision']):>6s}  recall {pct(r['recall']):>6s}  "
+              f"({r['correct']}/{r['learned']} learned, {r['truth']} true)")
+    if score["untried"]:
+        print(f"not reached within the budget: {len(score['untried'])} (place, behavior) pairs")
+    if args.graph_out:
+        save_graph(objs["graph"], args.graph_out)
+    if args.memory_out:
+        objs["memory"].save(args.memory_out)
+    if args.png:
+        from sim.graph_diff_png import save_graph_diff_png
+        save_graph_diff_png(objs["plan"], objs["truth"], score, args.png)
+        print(f"differences: {args.png}")
+    if args.json:
+        path = Path(args.json)
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(json.dumps(score, indent=1, default=str) + "\n")
+        except OSError as exc:
+            raise BehavenavError(f"cannot write --json {path}: {exc.strerror or exc}") from None
+    return 0
+

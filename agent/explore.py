@@ -1,0 +1,620 @@
+"""Exploration: the robot builds the behavioral graph of a building by itself (paper §I, §IV-B).
+
+From an office, with its own behaviors and perception only, the robot tries every behavior that the
+paper's kind of building allows at every place it has found (leave an office left and right, follow
+the corridor to the next decision point, enter the offices whose pictures it passed, cross halls and
+change corridors each way), records each activation as a triplet ``<place | behavior | place>`` in a
+:class:`agent.guided.GraphRecorder`, and writes the picture of every new place into its lmpd memory.
+To reach the next untried behavior it plans on the graph built so far and runs that plan with the
+vision-only :class:`agent.executor.Executor`.  It decides from camera images, its own commands and
+what it has built; it never sees a pose or the true graph (it gets a :class:`agent.observation.Body`).
+
+How it recognises places (all from images):
+
+* a decision point along a corridor is where a picture passes out of view at the side (the executor's
+  stop rule, with "some picture" for "the target's picture"); the picture's side says on which side
+  of travel its office lies; a second picture then near the other edge is a facing door (one point);
+* a picture the memory does not recognise (its score at the picture's image region is below lmpd's
+  unknown score) is written as a new place ``L<n>`` from the views in which it was tracked;
+* a hall mouth is where ``pd`` says hall steadily; its own picture hangs on the far wall;
+* a junction arrival is a big picture straight ahead (wall ahead) or a side picture that turns out
+  to have no door behind it (entering fails): the node is then re-labelled a junction;
+* a dead end is a corridor where ``cf`` stops making progress with no picture passed; the robot then
+  turns round on the spot (the one scripted motion: own commanded rotation, no pose) and follows the
+  corridor until it recognises a picture (re-localisation).
+
+Names: offices ``office-L3`` (by the picture beside their door), door points ``door-L3-left``
+(the door of ``office-L3`` on the robot's left), hall mouths and junction arrivals by their picture
+(``L7``, which is also the memory place, as :func:`agent.executor.marks` expects), corridor starts
+``start-<n>``; the start office is ``office-start`` until the robot learns which picture is its own.
+:mod:`agent.graph_score` maps them to ground-truth places through the simulator's record of which
+picture was in view when each ``L<n>`` was written.
+
+Budgets: at most ``max_activations`` activations and ``max_steps`` control steps per building; every
+(place, behavior) is tried at most ``TRIES`` times; what is left untried is reported, not retried.
+"""
+from __future__ import annotations
+
+import math
+from collections import Counter, deque
+from dataclasses import dataclass, field
+from typing import Callable
+
+import networkx as nx
+import numpy as np
+
+from agent.guided import GraphRecorder
+from agent.observation import Body, Observation
+from agent.perception import LandmarkMemory, PlaceDetector
+
+START = "start"                     # the key of the start office until its picture is known
+OBJ_MIN = 0.5                       # sigmoid(objectness) of a region that shows a picture
+EDGE_COLUMNS = 2                    # as the executor: the outer columns where a passing picture leaves the view
+TRACK_MIN_FRAMES = 3                # a picture tracked at least this long before it counts as passed
+AHEAD_REGIONS = 6                   # a picture straight ahead this big (regions over OBJ_MIN): wall ahead
+AHEAD_COLUMNS = (3, 6)              # "straight ahead": the picture's column in this range
+AHEAD_FRAMES = 8                    # ... tracked this long, growing from half that size (approached, not faced)
+PD_WINDOW, PD_NEED = 5, 4
+CF_LIMIT = 350                      # control steps of one open-ended cf
+NO_PROGRESS_STEPS = 25
+IMAGE_STILL = 1.5
+WRITE_VIEWS = 4                     # views of a new picture written to the memory
+TRIES = 2
+TURN_OMEGA = 1.0                    # rad/s of the scripted turns
+CONTROL_DT = 0.1
+LOOK_AHEAD_M = 1.3                  # a passing picture is this far ahead when it leaves the view
+LOOK_SPEED = 0.5                    # m/s of the scripted look's straight moves
+LOOK_ANGLES = (-0.2, 0.0, 0.2)      # rad about facing the wall: the frontal views written for a new picture
+
+
+# ------------------------------------------------------------------------------------------ perception
+@dataclass
+class Look:
+    """One frame as the explorer sees it."""
+    place_type: str
+    region: int | None              # region of the most picture-like image region (None: no picture)
+    column: int | None
+    prob: float
+    size: int                       # regions over OBJ_MIN
+    second: list[int]               # other picture regions (for facing doors)
+    place: str | None               # what the memory says the picture at ``region`` is
+    rgb: np.ndarray
+    centre: int | None = None       # the region nearest the middle of that picture (memory keys go there)
+
+
+class Eyes:
+    """pd + the lmpd net on one frame: the most picture-like region and what the memory calls it."""
+
+    def __init__(self, pd: PlaceDetector, memory: LandmarkMemory) -> None:
+        self.pd, self.memory = pd, memory
+        self.net = memory.detector.net
+        self.rows, self.cols = (int(v) for v in self.net.grid)
+
+    def look(self, obs: Observation) -> Look:
+        import torch
+        place_type = self.pd.predict(obs.gray)
+        desc, obj = self.memory.detector._regions(obs.rgb)
+        prob = torch.sigmoid(obj[0]).numpy()
+        r = int(prob.argmax())
+        if prob[r] < OBJ_MIN:
+            return Look(place_type, None, None, float(prob[r]), 0, [], None, obs.rgb)
+        on = np.nonzero(prob >= OBJ_MIN)[0]
+        others = [int(k) for k in on if abs(int(k) % self.cols - r % self.cols) > 2]
+        mine = [int(k) for k in on if abs(int(k) % self.cols - r % self.cols) <= 2]
+        w = prob[mine]
+        cy = float((np.array(mine) // self.cols * w).sum() / w.sum())
+        cx = float((np.array(mine) % self.cols * w).sum() / w.sum())
+        centre = min(mine, key=lambda k: (k // self.cols - cy) ** 2 + (k % self.cols - cx) ** 2)
+        return Look(place_type, r, r % self.cols, float(prob[r]), int(len(on)), others,
+                    self.identify(desc, obj), obs.rgb, centre)
+
+    def identify(self, desc, obj) -> str | None:
+        """The memory place the image shows (the paper's hard max over the summed region scores, as
+        :meth:`LandmarkMemory.detect`; the regions' objectness weights them), or None."""
+        import torch
+        mem = self.memory
+        if not mem.slots:
+            return None
+        with torch.inference_mode():
+            q = self.net.queries(desc, obj)
+            alpha = self.net.scores(q, torch.from_numpy(mem._keys), torch.from_numpy(mem._slot_place),
+                                    len(mem.places))[0]
+        best = int(alpha.argmax())
+        return mem.places[best] if float(alpha[best]) > mem.detector.unknown_score else None
+
+
+def region_box(region: int, rows: int, cols: int, h: int = 120, w: int = 160) -> tuple[int, int, int, int]:
+    """Pixel box (x0, y0, x1, y1) of a region of the lmpd grid (to write the memory at that region)."""
+    r, c = divmod(region, cols)
+    return (c * w // cols, r * h // rows, (c + 1) * w // cols, (r + 1) * h // rows)
+
+
+@dataclass
+class Sighting:
+    """A picture the robot passed or stands before: its side of travel, views and what memory said."""
+    side: str                                   # left / right / ahead / hall
+    views: list[tuple[np.ndarray, int]] = field(default_factory=list)    # (rgb, region)
+    votes: Counter = field(default_factory=Counter)
+    steps: list[int] = field(default_factory=list)                       # the robot's step count at each view
+    sizes: list[int] = field(default_factory=list)                       # picture regions in each view
+
+
+class Tracker:
+    """Follows the most picture-like region from frame to frame and says when it passes out at a side."""
+
+    def __init__(self, cols: int) -> None:
+        self.cols = cols
+        self.track: Sighting | None = None
+        self.last_col: int | None = None
+        self.gone = 0
+
+    def update(self, look: Look, step: int) -> Sighting | None:
+        if look.column is None:
+            self.gone += 1
+            if self.gone >= 2:
+                self.track, self.last_col = None, None
+            return None
+        self.gone = 0
+        if self.track is None or self.last_col is None or abs(look.column - self.last_col) > 2:
+            self.track = Sighting("?")
+        self.last_col = look.column
+        t = self.track
+        t.views.append((look.rgb, look.centre))
+        t.steps.append(step)
+        t.sizes.append(look.size)
+        t.votes[look.place] += 1
+        if len(t.views) >= TRACK_MIN_FRAMES:
+            if look.column < EDGE_COLUMNS or look.column >= self.cols - EDGE_COLUMNS:
+                t.side = "left" if look.column < EDGE_COLUMNS else "right"
+                self.track, self.last_col = None, None
+                return t
+            lo, hi = AHEAD_COLUMNS
+            grew = len(t.sizes) >= AHEAD_FRAMES and min(t.sizes) <= AHEAD_REGIONS // 2
+            if look.size >= AHEAD_REGIONS and lo <= look.column <= hi and grew:
+                t.side = "ahead"
+                self.track, self.last_col = None, None
+                return t
+        return None
+
+
+@dataclass
+class CfEnd:
+    """How an open-ended cf ended: at "door" (sightings of the pictures there), "hall", "ahead" (a
+    junction's picture on the wall ahead), or "dead end" / "timeout" (nothing recognisable)."""
+    kind: str
+    sightings: list[Sighting]
+    steps: int
+
+
+def _majority(votes: Counter) -> str | None:
+    known = [(n, c) for n, c in votes.items() if n is not None]
+    return max(known, key=lambda nc: nc[1])[0] if known else None
+
+
+# ------------------------------------------------------------------------------------------ events
+@dataclass
+class ExploreEvent:
+    """One report of a running exploration: "activation" (a tried behavior and what it recorded),
+    "wrote" (a new picture ``place`` written from views taken at the robot's steps ``frames``),
+    "navigate" (a plan run with the executor), "lost" / "relocalised"."""
+    kind: str
+    index: int
+    behavior: str = ""
+    triplet: tuple[str, str, str] | None = None
+    steps: int = 0
+    ok: bool | None = None
+    place: str | None = None
+    frames: list[int] = field(default_factory=list)
+    regions: list[int] = field(default_factory=list)    # the image region of each written view
+    detail: str = ""
+
+
+@dataclass
+class ExploreResult:
+    graph: nx.DiGraph
+    memory: LandmarkMemory
+    activations: int
+    steps: int
+    untried: list[str]              # "place behavior" pairs left when the budget ran out
+    failed: list[str]               # pairs tried TRIES times without a recorded result
+    conflicts: list[str]
+    stopped_by: str                 # "done", "activation budget", "step budget", "lost", "stopped"
+
+
+# ------------------------------------------------------------------------------------------ explorer
+class Explorer:
+    """``Explorer(body).run()``: explore from the office the body stands in."""
+
+    def __init__(self, body: Body, *, memory: LandmarkMemory | None = None, pd: PlaceDetector | None = None,
+                 weights=None, max_activations: int = 400, max_steps: int = 40000,
+                 on_event: Callable[[ExploreEvent], None] | None = None,
+                 should_stop: Callable[[], bool] | None = None) -> None:
+        self.body = body
+        self.memory = memory if memory is not None else LandmarkMemory()
+        self.pd = pd if pd is not None else PlaceDetector()
+        self.eyes = Eyes(self.pd, self.memory)
+        self.weights = weights
+        self.max_activations, self.max_steps = max_activations, max_steps
+        self.on_event = on_event or (lambda e: None)
+        self.should_stop = should_stop or (lambda: False)
+        self.rec = GraphRecorder(unnamed_keys=frozenset({START}), merge_doors=True)
+        self.steps = 0
+        self.activations = 0
+        self.tries: Counter = Counter()
+        self.impossible: set[tuple[str, str]] = set()
+        self._behaviors: dict[str, object] = {}
+        self._names = 0
+
+    # ---------------------------------------------------------------- budget
+    def _spent(self) -> str | None:
+        if self.should_stop():
+            return "stopped"
+        if self.activations >= self.max_activations:
+            return "activation budget"
+        if self.steps >= self.max_steps:
+            return "step budget"
+        return None
+
+    # ---------------------------------------------------------------- motion
+    def _behavior(self, name: str):
+        from agent.behaviors import load_behavior
+        if name not in self._behaviors:
+            self._behaviors[name] = load_behavior(name, self.weights)
+        b = self._behaviors[name]
+        b.reset()
+        return b
+
+    def _turn_round(self) -> None:
+        """The scripted turn on the spot by half a circle (own commanded rotation only)."""
+        for _ in range(int(round(math.pi / (TURN_OMEGA * CONTROL_DT)))):
+            self.body.act(0.0, 0.0, TURN_OMEGA)
+            self.steps += 1
+
+    def _rotate(self, angle: float) -> None:
+        n = int(round(abs(angle) / (TURN_OMEGA * CONTROL_DT)))
+        for _ in range(n):
+            self.body.act(0.0, 0.0, math.copysign(TURN_OMEGA, angle))
+            self.steps += 1
+
+    def _straight(self, metres: float) -> None:
+        for _ in range(int(round(abs(metres) / (LOOK_SPEED * CONTROL_DT)))):
+            self.body.act(math.copysign(LOOK_SPEED, metres), 0.0, 0.0)
+            self.steps += 1
+
+    def _look_at(self, side: str) -> tuple[list[tuple[np.ndarray, int]], list[int], Counter]:
+        """Frontal views of a picture just passed on ``side``: the scripted look (on until abeam of it,
+        face the wall, three views, face along the corridor again, back to where it stood)."""
+        turn = math.pi / 2 if side == "left" else -math.pi / 2
+        self._straight(LOOK_AHEAD_M)
+        self._rotate(turn + LOOK_ANGLES[0])
+        views, steps, votes = [], [], Counter()
+        for k, a in enumerate(LOOK_ANGLES):
+            if k:
+                self._rotate(a - LOOK_ANGLES[k - 1])
+            look = self.eyes.look(self.body.observe())
+            if look.region is not None:
+                views.append((look.rgb, look.centre))
+                steps.append(self.steps)
+                votes[look.place] += 1
+        self._rotate(-(turn + LOOK_ANGLES[-1]))
+        self._straight(-LOOK_AHEAD_M)
+        return views, steps, votes
+
+    def _open_cf(self, ignore: set[str] = frozenset()) -> CfEnd:
+        """Follow the corridor until the next decision point, whatever it is (module docstring);
+        pictures in ``ignore`` (those of the place it starts at) do not count."""
+        beh = self._behavior("cf")
+        tracker = Tracker(self.eyes.cols)
+        types: deque[str] = deque(maxlen=PD_WINDOW)
+        still, prev = 0, None
+        for k in range(CF_LIMIT):
+            obs = self.body.observe()
+            look = self.eyes.look(obs)
+            types.append(look.place_type)
+            if sum(t == "hall" for t in types) >= PD_NEED:
+                s = Sighting("hall")
+                if look.region is not None:
+                    s.views.append((look.rgb, look.centre))
+                    s.steps.append(self.steps)
+                    s.votes[look.place] += 1
+                return CfEnd("hall", [s] if s.views else [], k)
+            seen = tracker.update(look, self.steps)
+            if seen is not None and _majority(seen.votes) in ignore:
+                seen = None
+            if seen is not None and sum(t == "hall" for t in types) >= 2:
+                seen.side = "hall"                    # the hall's own picture, on its far wall
+                return CfEnd("hall", [seen], k)
+            if seen is not None:
+                found = [seen]
+                if seen.side in ("left", "right"):
+                    found += self._facing(look, seen.side)
+                return CfEnd("door" if seen.side != "ahead" else "ahead", found, k)
+            fb = self.body.act(*beh.act(obs.gray))
+            self.steps += 1
+            small = obs.gray[::4, ::4].astype(np.int16)
+            changed = prev is None or float(np.abs(small - prev).mean()) >= IMAGE_STILL
+            prev = small
+            still = 0 if (changed and not fb.collided) else still + 1
+            if still >= NO_PROGRESS_STEPS:
+                return CfEnd("dead end", [], k)
+        return CfEnd("timeout", [], CF_LIMIT)
+
+    def _facing(self, look: Look, side: str) -> list[Sighting]:
+        """A picture near the other edge of the same frame: the door facing the one just passed."""
+        cols = self.eyes.cols
+        far = [r for r in look.second
+               if (r % cols >= cols - EDGE_COLUMNS - 1 if side == "left" else r % cols <= EDGE_COLUMNS)]
+        if not far:
+            return []
+        desc, obj = self.memory.detector._regions(look.rgb)
+        r = max(far, key=lambda k: float(obj[0, k]))
+        keep = [k for k in range(obj.shape[1]) if abs(k % cols - r % cols) <= 1]      # that picture's regions
+        s = Sighting("right" if side == "left" else "left", [(look.rgb, r)], Counter(), [self.steps])
+        s.votes[self.eyes.identify(desc[:, keep], obj[:, keep])] += 1
+        return [s]
+
+    # ---------------------------------------------------------------- pictures -> names
+    def _name_of(self, s: Sighting) -> str:
+        """The memory place of a sighting: the majority vote, or a new place written from its views."""
+        if _majority(s.votes):     # lmpd makes next to no false detections: one vote names a known picture
+            return _majority(s.votes)
+        more, at = [], []
+        if s.side in ("left", "right"):            # passing views are oblique: look at it face on first
+            more, at, votes = self._look_at(s.side)
+            if _majority(votes):
+                return _majority(votes)
+        self._names += 1
+        name = f"L{self._names}"
+        n_track = 2 if s.side in ("left", "right") else WRITE_VIEWS
+        pick = sorted(range(len(s.views)), key=lambda i: (s.sizes[i] if s.sizes else 0, i))[-n_track:]
+        views = [s.views[i] for i in pick]          # the track's views where the picture looked biggest
+        frames = [s.steps[i] for i in pick]
+        views, frames = views + more, frames + at
+        rows, cols = self.eyes.rows, self.eyes.cols
+        self.memory.write(name, np.stack([v[0] for v in views]),
+                          boxes=np.array([region_box(v[1], rows, cols) for v in views]))
+        self.on_event(ExploreEvent("wrote", self.activations, place=name, frames=frames,
+                                   regions=[v[1] for v in views]))
+        return name
+
+    def _node_of(self, end: CfEnd) -> str | None:
+        """The graph place an open-ended cf ended at (creating it if new); None if nothing names it."""
+        if end.kind == "door":
+            pairs = {self._name_of(s): s.side for s in end.sightings}
+            for name in pairs:
+                if name in self.rec.graph and self.rec.graph.nodes[name].get("kind") == "junction":
+                    return name                      # a junction picture beside the corridor
+            return self.rec.door(pairs)
+        if end.kind in ("hall", "ahead"):
+            kind = "hall" if end.kind == "hall" else "junction"
+            if not end.sightings:
+                return self.rec.anonymous(kind, kind)
+            name = self._name_of(end.sightings[0])
+            return self.rec.place(name, kind, landmark=name)
+        return None
+
+    # ---------------------------------------------------------------- one behavior
+    def _office(self, key: str) -> str:
+        node = "office-" + key
+        return self.rec.place(node, "office", **({} if key == START else {"landmark": key}))
+
+    def _office_key(self, node: str) -> str:
+        return node[len("office-"):]
+
+    def _execute(self, here: str, behavior: str, target: str, kind: str) -> bool:
+        """One activation with the executor's stop rules (oo, io, oio, ch, cc), on a scratch graph."""
+        from agent.executor import Executor
+        g = self.rec.graph.copy()
+        if here not in g:
+            g.add_node(here, kind="office")
+        if target not in g:
+            g.add_node(target, kind=kind)
+        if g.has_edge(here, target):
+            g.remove_edge(here, target)
+        g.add_edge(here, target, behavior=behavior)
+        ex = Executor(self.body, g, self.memory, weights=self.weights, pd=self.pd, replan=False,
+                      should_stop=self.should_stop)
+        res = ex.run([(here, behavior, target)], here)
+        self.steps += res.steps
+        return bool(res.activations and res.activations[-1].ok)
+
+    def _try(self, here: str, behavior: str) -> str | None:
+        """Run ``behavior`` from ``here``; record and return where it ended (None: lost)."""
+        self.tries[(here, behavior)] += 1
+        self.activations += 1
+        kind = self.rec.graph.nodes[here]["kind"]
+        start_steps = self.steps
+        result: str | None = None
+        if behavior in ("ool", "oor"):
+            if self._execute(here, behavior, "?door", "point"):
+                side = "left" if behavior == "ool" else "right"
+                result = self.rec.add(here, behavior, self.rec.door({self._office_key(here): side}))
+        elif behavior in ("iol", "ior"):
+            side = "left" if behavior == "iol" else "right"
+            keys = [o for o, s in self.rec.graph.nodes[here].get("doors", {}).items() if s == side] or [START]
+            if self._execute(here, behavior, "?office", "office"):
+                result = self.rec.add(here, behavior, self._office(keys[0]))
+            elif self.tries[(here, behavior)] >= TRIES:
+                self._not_a_door(here, keys[0], side)
+        elif behavior == "cf":
+            end = self._open_cf(self._marks(here))
+            node = self._node_of(end)
+            if node is not None and self.rec.resolve(node) != self.rec.resolve(here):
+                result = self.rec.add(here, "cf", node)
+            elif end.kind == "dead end":
+                self.impossible.add((here, "cf"))
+                self._turn_round()
+        else:                                     # ch*, cc*: into a corridor start, then on to what follows
+            if self._execute(here, behavior, "?start", "point"):
+                start = self.rec.add(here, behavior, self.rec.anonymous("point", "start"))
+                self.activations += 1
+                end = self._open_cf()
+                node = self._node_of(end)
+                result = self.rec.add(start, "cf", node) if node is not None else None
+        self._learn_start_office()
+        if result is not None:
+            result = self.rec.resolve(result)
+            self.impossible.discard((here, behavior))
+        elif self.tries[(here, behavior)] >= TRIES:
+            self.impossible.add((self.rec.resolve(here), behavior))
+        self.on_event(ExploreEvent("activation", self.activations, behavior,
+                                   (here, behavior, result or "?"), self.steps - start_steps, result is not None))
+        _ = kind
+        return result
+
+    def _marks(self, node: str) -> set[str]:
+        a = self.rec.graph.nodes[node]
+        return set(a.get("doors") or {}) if a.get("kind") == "point" else {a.get("landmark") or node}
+
+    def _not_a_door(self, node: str, key: str, side: str) -> None:
+        """Entering at picture ``key`` failed twice: it marks a junction arrival, not an office door."""
+        g = self.rec.graph
+        doors = g.nodes[node].get("doors", {})
+        if list(doors) == [key]:
+            g.nodes[node]["kind"] = "junction"
+            g.nodes[node]["landmark"] = key
+            g.nodes[node].pop("doors")
+            self.rec._doors.pop((key, side), None)
+            nx.relabel_nodes(g, {node: key}, copy=False)
+            self.rec._alias[node] = key
+
+    def _learn_start_office(self) -> None:
+        """One door point has one office on each side.  Two picture names on one side of a door point
+        (the start office's and a picture's, or one picture written twice) name one office."""
+        g = self.rec.graph
+        for node in list(g.nodes):
+            if node not in g:
+                continue
+            doors = g.nodes[node].get("doors") or {}
+            for side in ("left", "right"):
+                keys = [k for k, s in doors.items() if s == side]
+                if len(keys) < 2:
+                    continue
+                keys.sort(key=lambda k: (k == START, k))
+                keep = self._office(keys[0])
+                for other in keys[1:]:
+                    if "office-" + other in g and other == START:
+                        self.rec.merge(keep, "office-" + other)
+                    elif "office-" + other in g:
+                        self.rec.merge(keep, "office-" + other)
+                    if other == START:
+                        doors.pop(START)
+                        self.rec._doors.pop((START, side), None)
+
+    # ---------------------------------------------------------------- where to next
+    def _options(self, node: str) -> list[str]:
+        a = self.rec.graph.nodes[node]
+        kind = a.get("kind")
+        if kind == "office":
+            return ["oor", "ool"]
+        if kind == "hall":
+            return ["chs", "chl", "chr"]
+        if kind == "junction":
+            return ["ccc", "ccl", "ccr"]
+        sides = set((a.get("doors") or {}).values())
+        return (["iol"] if "left" in sides else []) + (["ior"] if "right" in sides else []) + ["cf"]
+
+    def _todo(self) -> list[tuple[str, str]]:
+        g = self.rec.graph
+        out = []
+        for node in g.nodes:
+            done = {b for _, _, b in g.out_edges(node, data="behavior")}
+            for b in self._options(node):
+                if b not in done and (node, b) not in self.impossible and self.tries[(node, b)] < TRIES:
+                    out.append((node, b))
+        return out
+
+    def _cf_predecessor(self, node: str) -> str | None:
+        return next((u for u, _, b in self.rec.graph.in_edges(node, data="behavior") if b == "cf"), None)
+
+    def _next(self, here: str, arrived_by: str | None) -> tuple[list, tuple[str, str]] | None:
+        """The nearest untried (place, behavior) and the plan to get there (fewest activations).  An
+        office is entered only from a door point reached by ``cf``: leaving an office ends past its door."""
+        from agent.planner import activations, plan_route
+        best = None
+        for node, b in self._todo():
+            io = b in ("iol", "ior")
+            if node == here and (not io or arrived_by == "cf"):
+                return [], (node, b)
+            via = self._cf_predecessor(node) if io else node
+            if via is None or not nx.has_path(self.rec.graph, here, via):
+                continue
+            plan = plan_route(self.rec.graph, here, via) if via != here else []
+            if io:
+                plan = plan + [(via, "cf", node)]
+            key = (activations(plan), len(plan))
+            if best is None or key < best[0]:
+                best = (key, plan, (node, b))
+        return None if best is None else (best[1], best[2])
+
+    def _navigate(self, here: str, plan: list) -> str | None:
+        from agent.executor import Executor
+        ex = Executor(self.body, self.rec.graph, self.memory, weights=self.weights, pd=self.pd,
+                      should_stop=self.should_stop)
+        res = ex.run(plan, here)
+        self.steps += res.steps
+        self.activations += len(res.activations)
+        self.on_event(ExploreEvent("navigate", self.activations, steps=res.steps, ok=res.success,
+                                   place=res.believed_place, detail=res.failure or ""))
+        return plan[-1][2] if res.success else None
+
+    def _relocalise(self) -> str | None:
+        """Lost: follow the corridor (turning round at dead ends) until a picture says where we are."""
+        for attempt in range(4):
+            if self._spent():
+                return None
+            if self.pd.predict(self.body.observe().gray) == "office":     # in a room: out first
+                self._execute("?office", "oor", "?door", "point")
+            end = self._open_cf()
+            self.activations += 1
+            if end.kind in ("door", "ahead") or (end.kind == "hall" and end.sightings):
+                node = self._node_of(end)
+                self.on_event(ExploreEvent("relocalised", self.activations, place=node, detail=end.kind))
+                return self.rec.resolve(node)
+            if end.kind == "hall":
+                self._rotate(math.pi / 2)            # inside a hall, no picture in view: look elsewhere
+                self._straight(1.0)
+            else:
+                self._turn_round()
+        return None
+
+    # ---------------------------------------------------------------- the whole exploration
+    def run(self) -> ExploreResult:
+        here = self._office(START)
+        arrived_by: str | None = None
+        stopped = "done"
+        while True:
+            spent = self._spent()
+            if spent:
+                stopped = spent
+                break
+            here = self.rec.resolve(here)
+            nxt = self._next(here, arrived_by)
+            if nxt is None:
+                break
+            plan, (node, behavior) = nxt
+            if plan:
+                at = self._navigate(here, plan)
+                if at is None:
+                    self.tries[(node, behavior)] += 1      # a place it cannot get to counts as a try
+                    self.on_event(ExploreEvent("lost", self.activations, detail=f"on the way to {node}"))
+                    at = self._relocalise()
+                    if at is None:
+                        stopped = "lost"
+                        break
+                    here, arrived_by = at, "cf"
+                    continue
+                here = at
+            got = self._try(self.rec.resolve(node), behavior)
+            arrived_by = behavior if got is not None else "cf"
+            if got is None:
+                self.on_event(ExploreEvent("lost", self.activations, detail=f"after {behavior}"))
+                got = self._relocalise()
+                if got is None:
+                    stopped = "lost"
+                    break
+            here = got
+        untried = [f"{n} {b}" for n, b in self._todo()]
+        failed = sorted(f"{n} {b}" for n, b in self.impossible)
+        return ExploreResult(self.rec.graph, self.memory, self.activations, self.steps, untried, failed,
+                             list(self.rec.conflicts), stopped)
