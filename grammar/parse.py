@@ -379,6 +379,8 @@ class _Features:
                     bound = side_landmark = True
                 elif p.value == "is":  # "just past the chair on the left is Office-1"
                     landmark = False
+                    if i and group[i - 1].tag == "place" and (i - 1, group[i - 1].value) not in self.places:
+                        self.places.append((i - 1, group[i - 1].value))  # "past the printer office 10 is ..."
                 else:
                     landmark = side_landmark = False
                 continue
@@ -389,6 +391,7 @@ class _Features:
                 if p.tag == "side" and not side_landmark:
                     self.sides.append("across")
                 landmark = side_landmark = True
+                bound = False  # "to enter Room-5 directly across from Office-8": Office-8 is a landmark
                 self.by_landmark = self.by_landmark or _is_landmark_relation(p)
                 obj = p.value
                 if isinstance(obj, Part) and obj.tag == "count" and obj.value[1] == "door":
@@ -491,7 +494,9 @@ def _steps_of(group: list[Part], f: "_Features", text: str) -> list[Step]:
         return [Exit("across" if across else (lr[0] if lr else None), start_place, words)]
 
     door = f.door
-    dest = f.places[-1][1] if f.places else None
+    # "Room-0, which is the room right after the computer": the name, not the kind said after it
+    named = [pl for _, pl in f.places if pl.number is not None or pl.ident]
+    dest = named[-1] if named else f.places[-1][1] if f.places else None
     if "cross" in verbs and dest is not None and dest.kind == "room" and dest.number is None and door is None:
         dest = None  # "cross the room to the next corridor": the hall
         f.has_hall = True

@@ -157,3 +157,15 @@ def test_a_place_reached_after_a_landmark_is_the_destination():
         assert parse(text).destination().number in ("10", "1"), text
     # ... while a place passed is a landmark
     assert parse("walk past Room-4 and turn left").destination() is None
+
+
+@pytest.mark.parametrize("text, number", [
+    ("After turning this corner, take the second door on your left, and you will have reached Office-15.", "15"),
+    ("Once you pass the printer on your left office 10 is the first right.", "10"),
+    ("After you pass the bed take the door on the right to enter Room-5 directly across from Office-8.", "5"),
+    ("Then make a left into Room-0 which is the room right after you see the computer on your left.", "0"),
+])
+def test_the_named_destination_among_landmarks(text, number):
+    """'you have reached X' is no remark; a place just before 'is' is its subject; a place across
+    from which the door lies is a landmark; a name beats a kind said after it."""
+    assert parse(text).destination().number == number
