@@ -345,9 +345,9 @@ class Robot:
             return False, f"the executor believes it reached {m.goal}, but the robot is really at {r.true_place}"
         last = r.activations[-1] if r.activations else None
         cause = r.failure or "the executor gave up"
-        if last is not None and last.ended_by:
-            cause += f" ({last.ended_by})"
-        return False, f"{cause}; the robot is really at {r.true_place}"
+        if last is not None and last.ended_by and last.ended_by not in cause:
+            cause += f" ({last.behavior} ended by {last.ended_by})"
+        return False, cause if "really at" in cause else f"{cause}; the robot is really at {r.true_place}"
 
     # ---------------------------------------------------------------- pictures
     def save_map(self, path: str | Path, title: str | None = None) -> Path:
