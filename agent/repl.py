@@ -31,7 +31,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     ":view": ("[PNG]", "the robot's camera frame now (default behavenav-view.png)"),
     ":plan": ("A B", "the plan with the fewest activations from A to B (the robot does not move)"),
     ":go": ("PLACE", "go to a place id, e.g. :go O8"),
-    ":explore": ("", "explore the building with behaviors and perception (agent.explore)"),
+    ":explore": ("[N]", "explore the building with behaviors and perception, at most N activations"),
     ":reset": ("", "put the robot back in its start office and forget the trajectory"),
     ":seed": ("N", "a new building with seed N (same size), robot in O1"),
     ":save": ("FILE", "write this session as a replayable transcript (behavenav replay FILE)"),
@@ -228,7 +228,7 @@ class Session:
             close = [c for c in COMMANDS if c.startswith(cmd[:3])] or list(COMMANDS)
             raise BehavenavError(f"unknown command {cmd}; commands: {' '.join(close)} (:help explains them)")
         want = COMMANDS[cmd][0]
-        if (want in ("", "[PNG]") and len(args) > (1 if want else 0)) or \
+        if (want in ("", "[PNG]", "[N]") and len(args) > (1 if want else 0)) or \
                 (want in ("PLACE", "N", "FILE") and len(args) != 1) or (want == "A B" and len(args) != 2):
             raise BehavenavError(f"usage: {cmd} {want}".rstrip())
         getattr(self, "_cmd_" + cmd[1:])(turn, *args)
@@ -278,7 +278,9 @@ class Session:
         self._run(turn, plan, lambda: self.robot.run(plan, direction=f":go {place}", on_event=self._progress,
                                                      should_stop=self.stop.is_set), place)
 
-    def _cmd_explore(self, turn: Turn) -> None:
+    def _cmd_explore(self, turn: Turn, budget: str | None = None) -> None:
+        if budget is not None and not budget.isdigit():
+            raise BehavenavError(f"usage: :explore [N], with N a number of activations, got {budget!r}")
         if importlib.util.find_spec("agent.explore") is None or \
                 not hasattr(importlib.import_module("agent.explore"), "Explorer"):
             self.say("explore   not available yet: exploration (agent.explore) is not part of this install")
@@ -291,13 +293,16 @@ class Session:
         body = SimBody(world)
         self.stop.clear()
         self.say("explore   the robot builds its own graph from camera images (Ctrl-C stops)")
-        with _stop_on_sigint(self.stop):
-            found = Explorer(body, should_stop=self.stop.is_set, on_event=self._explore_event).run()
+        try:
+            with _stop_on_sigint(self.stop):
+                found = Explorer(body, should_stop=self.stop.is_set, on_event=self._explore_event,
+                                 **({"max_activations": int(budget)} if budget else {})).run()
+        finally:                      # the robot moved, whatever happened
+            self.robot.pose = tuple(world.pose())
+            self.robot.trajectory += body.true_trajectory()[1:]
+            self.robot.place = None   # its places now have the explorer's names, not the map's
         path = self.out_dir / "explored-graph.json"
         save_graph(found.graph, path)
-        self.robot.pose = tuple(world.pose())
-        self.robot.trajectory += body.true_trajectory()[1:]
-        self.robot.place = None       # its places now have the explorer's names, not the map's
         self.say(f"explored  {found.graph.number_of_nodes()} places, {found.graph.number_of_edges()} triplets, "
                  f"{found.activations} activations, {found.steps} steps, stopped by {found.stopped_by}; "
                  f"graph written to {path}")

@@ -41,7 +41,7 @@ def test_unfollowable_directions_get_a_message_and_the_robot_stays(tmp_path):
 
 
 def test_meta_commands(tmp_path):
-    keys = ":help\n:plan O1 O9\n:go O9\n:map\n:view v.png\n:explore\n:reset\n:bogus\n:go\n:seed 3\n:quit\n"
+    keys = ":help\n:plan O1 O9\n:go O9\n:map\n:view v.png\n:explore 1\n:reset\n:bogus\n:go\n:seed 3\n:quit\n"
     session, out = _repl(tmp_path, keys)
     assert ":save FILE" in out and ":plan A B" in out                        # :help
     assert "goal O9" in out and 'in words  "Leave the office and turn left.' in out   # :plan
@@ -51,6 +51,8 @@ def test_meta_commands(tmp_path):
     import importlib.util
     if importlib.util.find_spec("agent.explore") is None:                  # :explore
         assert "explore   not available yet" in out
+    else:                                                                  # one activation of exploring
+        assert "explored  " in out and "activations" in out and "explored-graph.json" in out
     assert "reset     the robot is back in O1" in out
     assert "unknown command :bogus" in out and "usage: :go PLACE" in out
     assert "building  seed 3: 16 offices, 5 corridors, 1 junction" in out    # :seed
