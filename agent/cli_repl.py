@@ -38,6 +38,9 @@ def run(args: argparse.Namespace) -> int:
     from agent.repl import Session, run_repl
     if args.offices is not None and args.offices < 1:
         raise BehavenavError(f"--offices must be a positive number of offices, got {args.offices}")
+    if args.gui:
+        from sim.world import check_gui_available
+        check_gui_available()
     if args.graph is None:
         seed, offices = (0 if args.seed is None else args.seed), (16 if args.offices is None else args.offices)
     else:

@@ -118,9 +118,10 @@ class Session:
 
     def banner(self) -> str:
         r = self.robot
-        how = {"vision": "vision executor (camera images only)", "expert": "expert (ground truth, not vision)",
-               "none": "no world: plans only"}[r.executor]
-        return (f"building  {r.building.describe()}\nrobot     in {r.start}, driven by the {how}\n"
+        how = {"vision": "driven by the vision executor (camera images only)",
+               "expert": "driven by the expert (ground truth, not vision)",
+               "none": "on a map only: plans are shown, not driven"}[r.executor]
+        return (f"building  {r.building.describe()}\nrobot     in {r.start}, {how}\n"
                 f"type directions in English, e.g. \"{EXAMPLE}\"; :help lists commands, Ctrl-C stops a mission")
 
     def places(self) -> list[str]:
