@@ -127,8 +127,7 @@ class GraphIndex:
                 elif "ccc" in o or "chs" in o:
                     b = "ccc" if "ccc" in o else "chs"
                     legs, cost = legs + 1, cost + PASS
-                elif len(o) >= 1 and len(bends := [x for x in o if x in _BENDS]) == 1 and (
-                        cur == node or not any(x in o for x in ("iol", "ior"))):
+                elif len(bends := [x for x in o if x in _BENDS]) == 1:  # a corner, doors there or not
                     b = bends[0]
                     legs, cost = legs + 1, cost + BEND
                 else:

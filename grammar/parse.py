@@ -227,10 +227,12 @@ def _sentence_steps(clauses: list[list[Part]], text: str) -> list[Step]:
     placed = False  # a carried clause placed what follows by a landmark ("after passing the sofa, ...")
     listing = False  # inside "walk past the window on the left and Office-7 on the right"
     for parts in clauses:
-        aside = next((i for i, p in enumerate(parts) if p.tag == "verb" and p.value == "aside"), None)
-        if aside is not None:
-            parts = parts[:aside]
-        parts = parts[:next((i for i, p in enumerate(parts) if p.tag == "verb" and p.value == "with"), None)]
+        aside = None
+        for i, p in enumerate(parts):
+            if p.tag == "verb" and p.value in ("aside", "with"):  # a remark to the end of the sentence /
+                aside = i if p.value == "aside" else None     # a description to the end of the clause
+                parts = parts[:i]
+                break
         parts = [p for p in carry if p.tag not in _LANDMARK_RELATIONS or (
             isinstance(p.value, Part) and p.value.tag in ("junction", "hall"))] \
             + _drop_intensifiers(_drop_start(parts), text)

@@ -73,9 +73,11 @@ def _through_a_room(found: Grounding, gi: GraphIndex, start: str, notes: list) -
     """A walk that goes into a room and out again on the way ("walk across the hall ... the door
     will be in front of you" read as across, back, across) is not what anyone describes: people give
     directions along the short way.  Keep where the walk ends; take the shortest way there."""
-    path = gi.paths_from(start).get(found.goal) if found.goal is not None else None
     inner = [v for _, _, v in found.edges[:-1]]
-    if path is None or len(path) >= len(found.edges) or not any(gi.is_place(v) for v in inner):
+    if not any(gi.is_place(v) for v in inner):
+        return found
+    path = gi.paths_from(start).get(found.goal)
+    if path is None or len(path) >= len(found.edges):
         return found
     notes.append(f"the walk that fits the words goes through {', '.join(v for v in inner if gi.is_place(v))} "
                  f"on the way: took the shortest way to {found.goal} instead")

@@ -194,3 +194,15 @@ def test_across_the_hall_from_a_room_is_the_door_opposite():
         g.nodes[n].update(kind="office", name=f"Office-{n}") if len(n) == 1 else g.nodes[n].update(kind="point")
     out = translate("Exit the office, walk straight across the hall, enter the office.", g, "A")
     assert out["plan"] == [["A", "oio", "B"]], out
+
+
+def test_following_the_corridor_round_a_corner_with_a_door():
+    """'follow the hallway' goes round a corner with one way on even where a door opens there."""
+    g = nx.DiGraph()
+    for u, b, v in [("A", "oor", "P1"), ("P1", "cf", "P2"), ("P2", "iol", "D"), ("P2", "ccr", "Q1"),
+                    ("Q1", "cf", "Q2"), ("Q2", "ior", "E")]:
+        g.add_edge(u, v, behavior=b)
+    for n in g.nodes:
+        g.nodes[n].update(kind="office", name=f"Office-{n}") if len(n) == 1 else g.nodes[n].update(kind="point")
+    assert plan_of(g, "A", "Exit right, and follow the hallway. Enter the first door on the right.") == \
+        (["oor", "cf", "ccr", "cf", "ior"], "E")
