@@ -57,16 +57,21 @@ PD_WINDOW, PD_NEED = 5, 4           # place type: 4 of the last 5 frames
 LM_WINDOW, LM_NEED = 4, 2           # landmark of the target: 2 of the last 4 frames
 EDGE_COLUMNS = 2                    # image-region columns at each side that count as "leaving the view"
 CF_AHEAD_M = 2.0                    # picture on the wall ahead: metres after first steady detection
-CF_EDGE_AFTER_M = 1.8               # metres on after the target's picture reached the image side ...
-CF_JUNCTION_EXTRA_M = 0.7           # ... and this much more for a junction arrival (its node lies past its picture)
+CF_EDGE_AFTER_M = 0.7               # metres on after the target's picture reached the image side ...
+CF_PAST_DOOR_M, CF_BEFORE_DOOR_M = 0.05, 1.8   # the same for an office picture past / before its door
+CF_JUNCTION_EXTRA_M = 1.8           # ... and this much more for a junction arrival (its node lies past its picture)
 CF_LOST_AFTER_M = 0.8               # metres on after a steadily seen target left the view without reaching the side
 LOST_FRAMES = 3                     # a steadily seen target gone for this many frames: it left the view
 OO_AFTER_M, IO_AFTER_M, TURN_AFTER_M = 1.0, 0.9, 1.0
 OO_MIN_M = 1.0                      # an office is left after at least this much travel
 OO_SETTLED = 0.35                   # rad/s: the turn onto the corridor is over when |omega| stays below
 TURN_TOL = math.radians(25)
+IO_TURN_TOL = math.radians(40)      # io ends only once it has turned (about 90 degrees) towards the door
 UNEXPECTED_NEED = 5                 # frames (of the last 6) a picture of an unexpected place must be seen
-NO_PROGRESS_STEPS = 25              # this many steps with almost no image change or bumping: stuck
+NO_PROGRESS_STEPS = 25              # this many steps with almost no image change: stuck
+BUMP_STEPS = 30                     # this many steps in a row against a wall: stuck
+MAX_RECOVERIES = 3                  # un-sticking manoeuvres per activation before it counts as failed
+UNSTICK_BACK_STEPS, UNSTICK_TURN_STEPS, UNSTICK_OMEGA = 6, 12, 1.2
 IMAGE_STILL = 1.5                   # mean absolute gray change (0..255) below which the image "did not change"
 
 
@@ -129,6 +134,7 @@ class _Outcome:
     steps: int
     relocalised: str | None = None          # a place recognised instead of the expected one
     stopped: bool = False
+    recoveries: int = 0
 
 
 def last_omega(odo: Odometry) -> float:
@@ -159,8 +165,9 @@ class Executor:
     def __init__(self, body: Body, graph: nx.DiGraph, memory: LandmarkMemory, *, weights=None,
                  pd: PlaceDetector | None = None, on_event: OnEvent | None = None,
                  should_stop: Callable[[], bool] | None = None, replan: bool = True,
-                 max_steps: int | None = None) -> None:
+                 max_steps: int | None = None, picture_sides: dict[str, int] | None = None) -> None:
         self.body, self.graph, self.memory = body, graph, memory
+        self.picture_sides = dict(picture_sides or {})
         self.weights = weights
         self.senses = Senses(pd if pd is not None else PlaceDetector(), memory)
         self.on_event = on_event or (lambda e: None)
@@ -186,7 +193,7 @@ class Executor:
             out = self._activation(group)
             self.steps += out.steps
             end = ActivationEvent("end", index, behavior, list(group), steps=out.steps, ended_by=out.ended_by,
-                                  ok=out.ok)
+                                  ok=out.ok, detail=f"{out.recoveries} un-sticking manoeuvres" if out.recoveries else "")
             self.on_event(end)
             res.activations.append(end)
             index += 1
@@ -259,21 +266,23 @@ class Executor:
         limit = STEP_LIMIT[fam] * (len(group) if fam == "cf" else 1)
         stop = _StopRule(self, group)
         odo = Odometry()
-        still = 0
+        still = bumps = recoveries = 0
         prev: np.ndarray | None = None
         obs = self.body.observe()
         while True:
             if self.should_stop():
                 return _Outcome(False, "stopped", odo.steps, stopped=True)
             if odo.steps >= limit:
-                return _Outcome(False, "timeout", odo.steps, relocalised=stop.unexpected_place())
+                return _Outcome(False, "timeout", odo.steps, relocalised=stop.unexpected_place(),
+                                recoveries=recoveries)
             if self.steps + odo.steps >= self.budget:
                 return _Outcome(False, "mission step budget spent", odo.steps)
             seen = self.senses.look(obs)
             verdict = stop.update(seen, odo)
             if verdict is not None:
                 ok, why = verdict
-                return _Outcome(ok, why, odo.steps, relocalised=None if ok else stop.unexpected_place())
+                return _Outcome(ok, why, odo.steps, relocalised=None if ok else stop.unexpected_place(),
+                                recoveries=recoveries)
             vx, vy, om = beh.act(obs.gray)
             fb = self.body.act(vx, vy, om)
             odo.add(vx, vy, om)
@@ -281,9 +290,27 @@ class Executor:
             small = obs.gray[::4, ::4].astype(np.int16)
             changed = prev is None or float(np.abs(small - prev).mean()) >= IMAGE_STILL
             prev = small
-            still = 0 if (changed and not fb.collided) else still + 1
-            if still >= NO_PROGRESS_STEPS:
-                return _Outcome(False, "no progress", odo.steps, relocalised=stop.unexpected_place())
+            still = 0 if changed else still + 1
+            bumps = bumps + 1 if fb.collided else 0
+            if still >= NO_PROGRESS_STEPS or bumps >= BUMP_STEPS:
+                if recoveries >= MAX_RECOVERIES:
+                    return _Outcome(False, "no progress", odo.steps, relocalised=stop.unexpected_place(),
+                                    recoveries=recoveries)
+                recoveries += 1
+                self._unstick(odo, recoveries)
+                beh.reset()
+                still = bumps = 0
+                prev = None
+                obs = self.body.observe()
+
+    def _unstick(self, odo: Odometry, k: int) -> None:
+        """Stuck (the image stands still or the bumper keeps hitting): back off a little and turn on the
+        spot, the other way each time, then let the behavior start afresh from the new view."""
+        turn = UNSTICK_OMEGA if k % 2 else -UNSTICK_OMEGA
+        for vx, om, n in ((-0.3, 0.0, UNSTICK_BACK_STEPS), (0.0, turn, UNSTICK_TURN_STEPS)):
+            for _ in range(n):
+                self.body.act(vx, 0.0, om)
+                odo.add(vx, 0.0, om)
 
 
 class _StopRule:
@@ -315,6 +342,7 @@ class _StopRule:
         self.ahead = self.kind == "junction" and not any(b == "ccc" for _, _, b in g.out_edges(self.target, data="behavior"))
         self.seen_target = False
         self.trigger: tuple[float, str] | None = None     # (odometry distance to stop at, why)
+        self.sides, self.direction = ex.picture_sides, g.nodes[self.target].get("direction")
         self.edge_after = CF_EDGE_AFTER_M + (CF_JUNCTION_EXTRA_M if self.kind == "junction" else 0.0)
         self.first_at: float | None = None
         self.lost = 0
@@ -355,7 +383,8 @@ class _StopRule:
             if fam == "oio" and not self.left_office:
                 self.left_office = self._steady("corridor") or (seen.place_type == "corridor" and odo.distance > 1.5)
                 return None
-            if self.onset is None and self._steady("office"):
+            turned = fam == "oio" or abs(odo.yaw - _turn_angle(self.behavior)) <= IO_TURN_TOL
+            if self.onset is None and self._steady("office") and turned:
                 self.onset = odo.distance
             if self.onset is not None and odo.distance - self.onset >= IO_AFTER_M:
                 return True, "pd office"
@@ -371,6 +400,14 @@ class _StopRule:
             if odo.distance - self.first_at >= TURN_AFTER_M:
                 return True, "turned, pd corridor"
         return None
+
+    def _edge_after(self, picture: str) -> float:
+        """Metres to go on once ``picture`` reached the image side: for an office picture, less when it
+        hangs past its door (the door is already close) than before it (when the presenter said so)."""
+        if self.kind != "point" or picture not in self.sides:
+            return self.edge_after
+        past = self.sides[picture] * (1 if self.direction == "r" else -1) > 0
+        return CF_PAST_DOOR_M if past else CF_BEFORE_DOOR_M
 
     def _cf(self, seen: Percept, odo: Odometry) -> tuple[bool, str] | None:
         if self.kind == "hall":
@@ -391,7 +428,7 @@ class _StopRule:
         if self.trigger is None:
             at_edge = seen.column is not None and (seen.column < EDGE_COLUMNS or seen.column >= self.cols - EDGE_COLUMNS)
             if hit and at_edge and steady:
-                self.trigger = (odo.distance + self.edge_after, f"landmark {seen.landmark} at the image side")
+                self.trigger = (odo.distance + self._edge_after(seen.landmark), f"landmark {seen.landmark} at the image side")
             self.lost = 0 if hit else self.lost + 1
             if self.trigger is None and self.lost >= LOST_FRAMES:
                 self.trigger = (odo.distance + CF_LOST_AFTER_M, "landmark left the view")

@@ -95,8 +95,10 @@ def run_mission(world, graph: nx.DiGraph, plan, *, start_place: str, memory: Lan
         world.reset_robot(*start_pose)
     mem = memory if memory is not None else _memory_for(world, graph)
     body = SimBody(world)
+    from sim.tour import picture_sides
     ex = Executor(body, graph, mem, weights=weights, pd=pd or place_detector(), on_event=on_event,
-                  should_stop=should_stop, replan=replan, max_steps=max_steps)
+                  should_stop=should_stop, replan=replan, max_steps=max_steps,
+                  picture_sides=picture_sides(world.plan))
     res = ex.run(triplets, start_place)
     res.trajectory = body.true_trajectory()
     res.true_place = true_place(world.plan, graph, body.true_pose())

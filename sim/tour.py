@@ -72,6 +72,23 @@ def build_memory(world_or_plan: World | FloorPlan, graph: nx.DiGraph | None = No
     return mem
 
 
+def picture_sides(plan: FloorPlan) -> dict[str, int]:
+    """What the presenter says about each office picture: +1 if it hangs past the office's door for a
+    robot travelling in direction ``r`` along the corridor, -1 if before it.  (A person showing the
+    robot the picture says "this one is just after the door of office 3"; the executor uses it to
+    stop where an ``io`` can start, see :mod:`agent.executor`.)"""
+    out = {}
+    by_place = {lm.place: lm for lm in plan.landmarks}
+    for o in plan.offices:
+        lm = by_place.get(o.id)
+        if lm is None:
+            continue
+        c = plan.corridor(o.door.corridor)
+        s_pic = lm.x if c.axis == "x" else lm.y
+        out[o.id] = 1 if s_pic > o.door.s else -1
+    return out
+
+
 def landmarks_of(graph: nx.DiGraph, node: str) -> set[str]:
     """The memory places whose pictures mark graph place ``node``: an entrance is marked by the
     pictures of the offices behind its doors, an office, junction arrival or hall mouth by its own."""

@@ -77,7 +77,8 @@ def test_a_stuck_robot_reports_no_progress_and_stops(small):
     res = Executor(body, graph, memory, on_event=events.append).run(route, o)
     assert not res.success and res.failure == f"no progress in {route[0][1]}"
     assert [e.kind for e in events] == ["start", "end"] and events[1].ended_by == "no progress"
-    assert body.commands == res.steps < 100
+    assert body.commands == res.steps < 200      # a few un-sticking manoeuvres, then it gives up
+    assert "un-sticking" in events[1].detail
 
 
 def test_the_mission_budget_bounds_every_mission(small):
