@@ -18,7 +18,7 @@ from __future__ import annotations
 import heapq
 import itertools
 from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Optional, Union
 
 import networkx as nx
@@ -50,6 +50,7 @@ EXIT_ACROSS = 30  # "exit the room" with nothing else: the door across is the on
 LEAVE_AGAIN = 40  # a turn read as leaving the place just entered
 ARRIVED_TURN = 60  # ... or as a remark about it ("on your right, just past the sink")
 ANY_SIDE = 10  # an ordinal that fits only when doors on both sides are counted
+BESIDE_PLAIN = 30  # "the door to the right of the bed" read as just a door on the right
 #: A door placed by a landmark ("the door on the left after the sofa") cannot be counted: the graph
 #: does not know where the sofa is.  People name a landmark when a door is too far along to count,
 #: and on train (tune and check alike) the farthest door of the stretch before the next junction is
@@ -364,7 +365,33 @@ def _follow(step: Follow, gi: GraphIndex, node: str, back) -> list[Segment]:
     return [Segment((), node, back, 0)]
 
 
+def _beside(step: Enter, gi: GraphIndex, node: str, back, start: str) -> list[Segment]:
+    """'The door to the right of the bed', the bed on the wall ahead: round the first corner to the
+    right (or left), and the door is right there on the other hand; or, where no corner comes, the
+    door is just one on that side, further along (a landmark placed it) - at BESIDE_PLAIN more."""
+    match = gi.places.matches(step.place) if step.place is not None else None
+    door = "iol" if step.side == "right" else "ior"
+    segs: list[Segment] = []
+    t = gi.out[node].get(door)
+    if back in TURNS and back[2] == step.side[0] and t is not None and (match is None or t in match):
+        # "turn to the right and enter the office just on the right side of the bed": turned already
+        segs.append(Segment(((node, door, t),), t, door, _place_pen(gi, match, t), "just turned"))
+    for x, edges, _, cost in gi.chain(node):
+        turns = [b for b in _SIDE_TURN[step.side] if b in gi.out[x]]
+        for b in turns:
+            y = gi.out[x][b]
+            t = gi.out[y].get(door)
+            if t is not None and t != start and (match is None or t in match):
+                segs.append(Segment(edges + ((x, b, y), (y, door, t)), t, door, cost + _place_pen(gi, match, t)))
+        if turns:
+            break
+    plain = replace(step, beside=False, landmark=True)
+    return segs + [replace(s, penalty=s.penalty + BESIDE_PLAIN) for s in _enter(plain, gi, node, back, start)]
+
+
 def _enter(step: Enter, gi: GraphIndex, node: str, back, start: str) -> list[Segment]:
+    if step.beside and step.side in ("left", "right") and not gi.is_place(node):
+        return _beside(step, gi, node, back, start)
     places = gi.places
     match = places.matches(step.place) if step.place is not None else None
     segs: list[Segment] = []

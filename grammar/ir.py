@@ -89,6 +89,9 @@ class Enter:
     #: placed by a landmark ("the door on the left after the sofa", "just before the fridge") rather
     #: than counted: the graph does not know landmarks, so the door is somewhere along the way
     landmark: bool = False
+    #: "the door to the right of the bed": on the wall ahead beside a landmark, i.e. round the corner
+    #: to ``side`` and at once on the other hand (or, with no corner there, just a door on ``side``)
+    beside: bool = False
 
 
 @dataclass(frozen=True)

@@ -85,7 +85,8 @@ def _ordinal(tok: Token) -> object:
 
 def _side(tok: Token) -> str:
     return {"LEFT": "left", "RIGHT": "right", "STRAIGHT": "straight",
-            "ACROSS_FROM": "across_from"}.get(tok.type, "across")
+            "ACROSS_FROM": "across_from",
+            "BESIDE": "left_of" if "left" in tok.value.lower() else "right_of"}.get(tok.type, "across")
 
 
 @v_args(inline=True)
@@ -126,7 +127,10 @@ class _ToParts(Transformer):
                 elif item.tag == "kind":
                     info["kind"] = item.value
                 elif item.tag == "side":
-                    info["side"] = "across" if item.value == "across_from" else item.value
+                    if item.value in ("left_of", "right_of"):  # "the door to the right of the bed"
+                        info["beside"] = item.value[:-3]
+                    else:
+                        info["side"] = "across" if item.value == "across_from" else item.value
         if info["kind"] is None and info["side"] is not None and not any(
                 isinstance(i, Token) for i in items):
             ordinal, side = items[0], items[-1]
@@ -216,6 +220,8 @@ class _ToParts(Transformer):
 # ------------------------------------------------------------------ clause -> steps
 
 _LANDMARK_RELATIONS = ("past", "before", "after")
+#: sides that place a door by a landmark: "across from the TV", "to the right of the bed"
+_BESIDE_LANDMARK = ("across_from", "left_of", "right_of")
 _LOCATIONS = ("end", "junction", "hall")
 
 
@@ -374,6 +380,7 @@ class _Features:
         side_landmark = False  # after "until you see the clock", "on your left" is the clock's
         bound = False  # after "until"/"reach", a location is where the walk stops
         self.by_landmark = False  # a door placed by a landmark, not counted ("the door past the sofa")
+        self.beside: Optional[str] = None  # "the door to the right of the bed"
         until_landmark = False
         for i, p in enumerate(group):
             if p.tag == "verb":
@@ -389,8 +396,10 @@ class _Features:
             if p.tag in ("after", "past") and isinstance(p.value, Part) and p.value.tag in ("junction", "hall"):
                 self.after_where = p.value.tag  # "the first door after the corner": turn it first
                 continue
-            if p.tag in _LANDMARK_RELATIONS or (p.tag == "side" and p.value == "across_from"):
-                if p.tag == "side" and not side_landmark:
+            if p.tag in _LANDMARK_RELATIONS or (p.tag == "side" and p.value in _BESIDE_LANDMARK):
+                if p.tag == "side" and p.value != "across_from":
+                    self.beside = self.beside or p.value[:-3]
+                elif p.tag == "side" and not side_landmark:
                     self.sides.append("across")
                 landmark = side_landmark = True
                 bound = False  # "to enter Room-5 directly across from Office-8": Office-8 is a landmark
@@ -517,6 +526,9 @@ def _steps_of(group: list[Part], f: "_Features", text: str) -> list[Step]:
             ordinal = None
         if dest is None and door and door["kind"] not in (None, "room"):
             dest = PlaceRef(door["kind"])
+        beside = f.beside or (door or {}).get("beside")
+        if beside and side in (None, beside) and ordinal is None:
+            return [Enter(beside, None, dest, words, beside=True)]  # "the door to the right of the bed"
         if door is None and dest is not None and side is None and "enter" not in verbs:
             return [Goal(dest, words)]
         return [Enter(side, ordinal, dest, words)]

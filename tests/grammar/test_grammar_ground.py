@@ -206,3 +206,18 @@ def test_following_the_corridor_round_a_corner_with_a_door():
         g.nodes[n].update(kind="office", name=f"Office-{n}") if len(n) == 1 else g.nodes[n].update(kind="point")
     assert plan_of(g, "A", "Exit right, and follow the hallway. Enter the first door on the right.") == \
         (["oor", "cf", "ccr", "cf", "ior"], "E")
+
+
+def test_the_door_beside_a_landmark_on_the_wall_ahead():
+    """At a T where the bed stands on the wall ahead, 'the door to the right of the bed' is round
+    the corner to the right and at once on the left (ccr iol); 'to the left of' mirrors it."""
+    g = nx.DiGraph()
+    for u, b, v in [("A", "oor", "P1"), ("P1", "cf", "P2"), ("P2", "ccr", "Q1"), ("Q1", "iol", "D"),
+                    ("P2", "ccl", "R1"), ("R1", "ior", "E"), ("Q1", "cf", "Q2"), ("Q2", "ior", "F")]:
+        g.add_edge(u, v, behavior=b)
+    for n in g.nodes:
+        g.nodes[n].update(kind="office", name=f"Office-{n}") if len(n) == 1 else g.nodes[n].update(kind="point")
+    assert plan_of(g, "A", "Exit the office and go right. At the end of the hall is a bed. "
+                           "Enter the door to the right of the bed.") == (["oor", "cf", "ccr", "iol"], "D")
+    assert plan_of(g, "A", "exit right, enter the door to the left of the table")[1] == "E"
+    assert plan_of(g, "A", "exit right, turn right and enter the office just on the right side of the bed")[1] == "D"

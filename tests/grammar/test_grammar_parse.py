@@ -169,3 +169,11 @@ def test_the_named_destination_among_landmarks(text, number):
     """'you have reached X' is no remark; a place just before 'is' is its subject; a place across
     from which the door lies is a landmark; a name beats a kind said after it."""
     assert parse(text).destination().number == number
+
+
+def test_beside_a_landmark_is_not_just_a_side():
+    (step,) = parse("Enter the door to the right of the bed.").steps
+    assert (step.side, step.beside) == ("right", True)
+    for text in ("the kitchen is on the left side of the hallway", "Go to the room just to the left of yours."):
+        (step,) = parse(text).steps
+        assert step.side == "left" and not step.beside, text
