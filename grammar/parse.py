@@ -32,7 +32,7 @@ GRAMMAR_PATH = Path(__file__).with_name("directions.lark")
 
 _NUMBER_WORDS = {"zero": 0, "one": 1, "two": 2, "three": 3, "four": 4, "five": 5, "six": 6,
                  "seven": 7, "eight": 8, "nine": 9, "ten": 10}
-_ORDINALS = {"fir": 1, "fis": 1, "1st": 1, "sec": 2, "2nd": 2, "thi": 3, "3rd": 3, "fou": 4, "4th": 4,
+_ORDINALS = {"fir": 1, "fis": 1, "1st": 1, "sec": 2, "2nd": 2, "thi": 3, "3rd": 3, "fou": 4, "for": 4, "4th": 4,
              "fif": 5, "5th": 5, "six": 6, "6th": 6, "sev": 7, "7th": 7, "eig": 8, "8th": 8,
              "nin": 9, "9th": 9, "ten": 10, "10t": 10}
 _VERBS = {"EXIT": "exit", "ENTER": "enter", "TURN": "turn", "AROUND": "around", "GO": "go", "FOLLOW": "follow",
@@ -134,8 +134,8 @@ class _ToParts(Transformer):
         if info["kind"] is None and info["side"] is not None and not any(
                 isinstance(i, Token) for i in items):
             ordinal, side = items[0], items[-1]
-            if side.start - ordinal.end > 3:  # "another sofa on the left": the side of a landmark
-                return side
+            if side.start - ordinal.end > 3:  # "the third on the right" or "another sofa on the left"?
+                info["gap"] = (ordinal.end, side.start)  # decided with the text (_Features)
             return self._mk("nth_side", info, *items)  # "the second left": a door or a corridor
         return self._mk("door", info, *items)
 
@@ -220,6 +220,8 @@ class _ToParts(Transformer):
 # ------------------------------------------------------------------ clause -> steps
 
 _LANDMARK_RELATIONS = ("past", "before", "after")
+#: what may stand between an ordinal and its side: "the third (one) on the right", "the 2nd down on your left"
+_ORDINAL_GAP = re.compile(r"(\s|[-,]|\b(on|to|the|your|one|down|in|at)\b)*", re.I)
 #: sides that place a door by a landmark: "across from the TV", "to the right of the bed"
 _BESIDE_LANDMARK = ("across_from", "left_of", "right_of")
 _LOCATIONS = ("end", "junction", "hall")
@@ -422,6 +424,9 @@ class _Features:
                 continue
             if rel == "through" and obj.tag not in _LOCATIONS + ("door", "nth_side"):
                 continue  # "through the photo and bike", "through the large room": landmarks
+            if obj.tag == "nth_side" and "gap" in obj.value and not _ORDINAL_GAP.fullmatch(
+                    text[obj.value["gap"][0]:obj.value["gap"][1]]):
+                obj = Part("side", obj.value["side"], obj.value["gap"][1], obj.end)  # "another sofa on the left"
             self._take(i, obj, rel, landmark, side_landmark, bound)
         self.ends_in_landmark = landmark
         self.by_landmark = self.by_landmark or (until_landmark and self.until is None)

@@ -177,3 +177,13 @@ def test_beside_a_landmark_is_not_just_a_side():
     for text in ("the kitchen is on the left side of the hallway", "Go to the room just to the left of yours."):
         (step,) = parse(text).steps
         assert step.side == "left" and not step.beside, text
+
+
+def test_ordinals_without_a_door_word_and_misspelt():
+    (step,) = parse("The room is the third on the right down that hallway.").steps
+    assert (step.side, step.ordinal) == ("right", 3)
+    (step,) = parse("exit to the right, forth door on the left around the corner").steps[1:]
+    assert (step.side, step.ordinal) == ("left", 4)
+    # ... but an ordinal of a landmark is no count of doors
+    (step,) = parse("pass another sofa on the left and turn right").steps
+    assert (type(step), step.side, step.ordinal) == (Turn, "right", None)
