@@ -14,11 +14,6 @@ from pathlib import Path
 
 from agent.errors import BehavenavError
 
-#: the default direction: a short tour of the default building (a turn, doors counted, a hall crossed)
-DEFAULT_DIRECTION = ("Leave the office and turn left. Cross the hall and take the exit on the left. "
-                     "Office 9 is the first door on the left.")
-
-
 def register(subparsers) -> argparse.ArgumentParser:
     p = subparsers.add_parser("demo", help="generate a building, give the robot a direction in English, run it",
                               description=__doc__.split("\n\n")[1])
@@ -26,8 +21,7 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--offices", type=int, default=16, metavar="K", help="offices in the building (default 16)")
     p.add_argument("--start", default="O1", metavar="OFFICE", help="where the robot stands (default O1)")
     p.add_argument("--direction", default=None, metavar="TEXT",
-                   help="the direction to follow (default: a route through the hall of the default building; "
-                        "on other buildings, a description of the route to the farthest office)")
+                   help="the direction to follow (default: a description of the route to the farthest office)")
     p.add_argument("--executor", choices=("auto", "vision", "expert"), default="auto",
                    help="vision (camera images only, default where installed) or expert (ground truth)")
     p.add_argument("--out", default="behavenav-demo", metavar="DIR", help="where to write the PNGs (default ./behavenav-demo)")
@@ -48,11 +42,10 @@ def _out_dir(path: str) -> Path:
 
 
 def _default_direction(robot) -> str:
+    """The farthest office in activations makes the most telling route; said as a person would."""
     from agent.planner import activations, plan_route
     from grammar.describe import describe
     b = robot.building
-    if (b.seed, b.offices, robot.start) == (0, 16, "O1"):
-        return DEFAULT_DIRECTION
     far = max((o for o in b.offices_ids() if o != robot.start),
               key=lambda o: (activations(plan_route(b.graph, robot.start, o)), o))
     return describe(plan_route(b.graph, robot.start, far), b.graph)

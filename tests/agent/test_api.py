@@ -92,3 +92,14 @@ def test_graph_file_without_a_seed_plans_but_does_not_drive(tmp_path, building):
 def test_unknown_executor_is_a_clear_error():
     with pytest.raises(BehavenavError, match="accepted: auto, vision, expert"):
         resolve_executor("magic")
+
+
+def test_demo_with_the_expert(tmp_path, capsys):
+    from agent.cli import main
+    assert main(["demo", "--executor", "expert", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert 'direction   "Leave the office and turn left.' in out and "goal O9" in out
+    assert "executing   with the expert" in out and "outcome     SUCCESS: reached O9" in out
+    assert all((tmp_path / f).stat().st_size > 1000 for f in ("map.png", "route.png", "view.png"))
+    assert main(["demo", "--executor", "expert", "--out", str(tmp_path), "--direction", "go to office 42"]) == 1
+    assert "could not follow it: unknown place 'office 42'" in capsys.readouterr().out
