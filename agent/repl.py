@@ -165,6 +165,9 @@ class Session:
         except BehavenavError as exc:
             turn.error = str(exc)
             tee(f"error: {exc}")
+        except Exception as exc:      # a bug should not end the session; say what it was in one line
+            turn.error = f"{type(exc).__name__}: {exc}"
+            tee(f"internal error (please report it): {turn.error}")
         finally:
             self.say, self.write = say, write
         turn.after = self.robot.where()
@@ -439,5 +442,8 @@ def run_repl(session: Session, *, input=None, output=None, history_file: str | N
             continue
         except EOFError:                # Ctrl-D
             break
-        session.handle(line)
+        try:
+            session.handle(line)
+        except KeyboardInterrupt:       # Ctrl-C outside a mission (parsing, drawing): the line is dropped
+            session.say("interrupted")
     return 0
