@@ -13,7 +13,9 @@ ends a behavior in the executor) until it holds or the step limit runs out.  The
 A name given to ``--behavior`` may be a family (``oo``: trials alternate ``ool``/``oor``) or a single
 behavior (``oor``).  ``--json`` writes ``{"behaviors": {"cf": {"trials": 100, "success": 99, ...}, ...},
 "trials": [...]}``.  Trials are a function of ``--seed`` and the trial index only, so results do not
-depend on ``--workers``.
+depend on ``--workers``.  ``--png-dir DIR`` draws each failed trial (map, trajectory, start and goal);
+``--split val`` runs the same trials on validation buildings, to tune run-time settings without
+looking at the eval buildings.
 """
 from __future__ import annotations
 
@@ -55,6 +57,8 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--buildings", type=int, default=BUILDINGS, metavar="B",
                    help=f"eval buildings to cycle over (default {BUILDINGS})")
     p.add_argument("--offices", type=int, default=OFFICES, metavar="K", help=f"offices per building (default {OFFICES})")
+    p.add_argument("--split", default="eval", choices=("eval", "val"),
+                   help="buildings: eval (default, the reported figures) or val (for tuning, never reported)")
     p.add_argument("--png-dir", default=None, metavar="DIR",
                    help="write a top-down PNG of each failed trial's trajectory here")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -91,8 +95,10 @@ def _plan(seed: int, offices: int):
     return _PLANS[key]
 
 
-def trial_jobs(names: list[str], trials: int, seed: int, buildings: int, offices: int) -> list[dict]:
-    """Every trial as a plain dict (key, behavior, building seed, episode seed), in a fixed order."""
+def trial_jobs(names: list[str], trials: int, seed: int, buildings: int, offices: int,
+               split: str = "eval") -> list[dict]:
+    """Every trial as a plain dict (key, behavior, building seed, episode seed), in a fixed order;
+    ``split`` "val" gives the same trials on validation buildings (to tune run-time settings there)."""
     from sim.splits import building_seed
     jobs = []
     for name in names:
@@ -100,11 +106,11 @@ def trial_jobs(names: list[str], trials: int, seed: int, buildings: int, offices
         for i in range(trials):
             b = members[i % len(members)]
             for k in range(buildings):
-                bseed = building_seed("eval", (i + k) % buildings)
+                bseed = building_seed(split, (i + k) % buildings)
                 if b in _plan(bseed, offices)[2]:
                     break
             else:
-                raise BehavenavError(f"none of the {buildings} eval buildings of {offices} offices has a "
+                raise BehavenavError(f"none of the {buildings} {split} buildings of {offices} offices has a "
                                      f"{b!r} edge; use more --buildings")
             ss = np.random.SeedSequence([seed, BEHAVIORS.index(b), i])
             jobs.append({"key": name, "behavior": b, "index": i, "building": bseed,
@@ -206,7 +212,8 @@ def _group(args) -> list[dict]:
 
 
 def evaluate(names: list[str], trials: int, seed: int = 0, weights: str | None = None, workers: int = 1,
-             buildings: int = BUILDINGS, offices: int = OFFICES, progress: bool = True) -> dict:
+             buildings: int = BUILDINGS, offices: int = OFFICES, progress: bool = True,
+             split: str = "eval") -> dict:
     """Run all trials; return ``{"behaviors": {name: {trials, success, ...}}, "trials": [...]}``."""
     from tqdm import tqdm
     from agent.behaviors import load_net
@@ -217,7 +224,7 @@ def evaluate(names: list[str], trials: int, seed: int = 0, weights: str | None =
     for fam in sorted({FAMILY_OF[b] for n in names for b in _members(n)}):
         load_net(fam, weights)            # a missing or bad weight file fails now, with its name
     t0 = time.perf_counter()
-    jobs = trial_jobs(names, trials, seed, buildings, offices)
+    jobs = trial_jobs(names, trials, seed, buildings, offices, split)
     groups: dict[int, list[dict]] = {}
     for j in jobs:                          # one group per building: one World build each
         groups.setdefault(j["building"], []).append(j)
@@ -261,7 +268,7 @@ def evaluate(names: list[str], trials: int, seed: int = 0, weights: str | None =
                        "per_behavior": {b: {"trials": sum(r["behavior"] == b for r in rs),
                                             "success": sum(r["success"] for r in rs if r["behavior"] == b)}
                                         for b in _members(name)}}
-    return {"behaviors": table, "seed": seed, "weights": weights or "shipped", "split": "eval",
+    return {"behaviors": table, "seed": seed, "weights": weights or "shipped", "split": split,
             "buildings": buildings, "offices": offices, "step_limit": f"{STEP_BASE} + {STEP_FACTOR} x straight-line steps",
             "seconds": round(time.perf_counter() - t0, 1), "trials": results}
 
@@ -280,9 +287,9 @@ def format_table(res: dict) -> str:
 def run(args: argparse.Namespace) -> int:
     names = _names(args.behavior)
     res = evaluate(names, args.trials, args.seed, args.weights, args.workers, args.buildings, args.offices,
-                   progress=not args.quiet)
+                   progress=not args.quiet, split=args.split)
     print(format_table(res))
-    print(f"({res['seconds']} s; eval buildings, seed {args.seed}, weights {res['weights']})")
+    print(f"({res['seconds']} s; {args.split} buildings, seed {args.seed}, weights {res['weights']})")
     if args.png_dir:
         pngs = failure_pngs(res["trials"], args.png_dir)
         print(f"{len(pngs)} PNGs of failed trials in {args.png_dir}")

@@ -62,6 +62,8 @@ def test_trials_cycle_over_a_familys_behaviors_on_eval_buildings():
     assert [j["behavior"] for j in jobs] == ["ool", "oor", "ool", "oor"] + ["oor"] * 4
     assert all(split_of(j["building"]) == "eval" for j in jobs)
     assert jobs == trial_jobs(["oo", "oor"], 4, 0, 2, 8)
+    val = trial_jobs(["oo"], 4, 0, 2, 8, split="val")              # for tuning: other buildings
+    assert all(split_of(j["building"]) == "val" for j in val)
 
 
 def test_table_lists_the_paper_figure():
