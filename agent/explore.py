@@ -17,8 +17,10 @@ How it recognises places (all from images):
 * a picture the memory does not recognise (its score at the picture's image region is below lmpd's
   unknown score) is written as a new place ``L<n>`` from the views in which it was tracked;
 * a hall mouth is where ``pd`` says hall steadily; its own picture hangs on the far wall;
-* a junction arrival is a big picture straight ahead (wall ahead) or a side picture that turns out
-  to have no door behind it (entering fails): the node is then re-labelled a junction;
+* a junction arrival is a big picture straight ahead (wall ahead), approached from afar.  A junction
+  picture on the right-hand wall (the corridor goes on) looks like an office door's; re-labelling a
+  door point whose office cannot be entered as a junction (``RELABEL_JUNCTIONS``) is off, because
+  ``io`` fails often enough that real offices were re-labelled;
 * a dead end is a corridor where ``cf`` stops making progress with no picture passed; the robot then
   turns round on the spot (the one scripted motion: own commanded rotation, no pose) and follows the
   corridor until it recognises a picture (re-localisation).
@@ -60,6 +62,8 @@ NO_PROGRESS_STEPS = 25
 IMAGE_STILL = 1.5
 WRITE_VIEWS = 4                     # views of a new picture written to the memory
 TRIES = 2
+RELABEL_JUNCTIONS = False           # off: io fails often enough that offices were re-labelled junctions
+MAX_WANDERS = 30                    # walks to find a way to untried behaviors that the graph cannot reach yet
 TURN_OMEGA = 1.0                    # rad/s of the scripted turns
 CONTROL_DT = 0.1
 LOOK_AHEAD_M = 1.3                  # a passing picture is this far ahead when it leaves the view
@@ -434,7 +438,7 @@ class Explorer:
             keys = [o for o, s in self.rec.graph.nodes[here].get("doors", {}).items() if s == side] or [START]
             if self._execute(here, behavior, "?office", "office"):
                 result = self.rec.add(here, behavior, self._office(keys[0]))
-            elif self.tries[(here, behavior)] >= TRIES:
+            elif RELABEL_JUNCTIONS and self.tries[(here, behavior)] >= TRIES:
                 self._not_a_door(here, keys[0], side)
         elif behavior == "cf":
             end = self._open_cf(self._marks(here))
@@ -582,7 +586,7 @@ class Explorer:
     def run(self) -> ExploreResult:
         here = self._office(START)
         arrived_by: str | None = None
-        stopped = "done"
+        stopped, wanders = "done", 0
         while True:
             spent = self._spent()
             if spent:
@@ -591,29 +595,28 @@ class Explorer:
             here = self.rec.resolve(here)
             nxt = self._next(here, arrived_by)
             if nxt is None:
-                break
-            plan, (node, behavior) = nxt
-            if plan:
-                at = self._navigate(here, plan)
+                if not self._todo():
+                    break
+                wanders += 1                          # untried behaviors that the graph so far cannot reach:
+                if wanders > MAX_WANDERS:             # walk the corridors to find a way to them
+                    stopped = "unreachable"
+                    break
+                at, why = None, "no known way to the untried behaviors"
+            else:
+                plan, (node, behavior) = nxt
+                at = self._navigate(here, plan) if plan else here
                 if at is None:
-                    self.tries[(node, behavior)] += 1      # a place it cannot get to counts as a try
-                    self.on_event(ExploreEvent("lost", self.activations, detail=f"on the way to {node}"))
-                    at = self._relocalise()
-                    if at is None:
-                        stopped = "lost"
-                        break
-                    here, arrived_by = at, "cf"
-                    continue
-                here = at
-            got = self._try(self.rec.resolve(node), behavior)
-            arrived_by = behavior if got is not None else "cf"
-            if got is None:
-                self.on_event(ExploreEvent("lost", self.activations, detail=f"after {behavior}"))
-                got = self._relocalise()
-                if got is None:
+                    self.tries[(node, behavior)] += 1  # a place it cannot get to counts as a try
+                    why = f"on the way to {node}"
+                else:
+                    at, why, arrived_by = self._try(self.rec.resolve(node), behavior), f"after {behavior}", behavior
+            if at is None:
+                self.on_event(ExploreEvent("lost", self.activations, detail=why))
+                at, arrived_by = self._relocalise(), "cf"
+                if at is None:
                     stopped = "lost"
                     break
-            here = got
+            here = at
         untried = [f"{n} {b}" for n, b in self._todo()]
         failed = sorted(f"{n} {b}" for n, b in self.impossible)
         return ExploreResult(self.rec.graph, self.memory, self.activations, self.steps, untried, failed,

@@ -1,0 +1,118 @@
+"""Exploration on unseen buildings: how much of each behavioral graph the robot learns by itself.
+
+    python benchmarks/explore_buildings.py --buildings 20 --offices 8 [--missions 5] [--json out.json]
+
+For each eval building (``sim.splits.building_seed("eval", i)``): explore from O1 with the learned
+behaviors and perception (:func:`agent.cli_explore.explore_building`), then print edge precision and
+recall against the ground truth, activations, simulated control steps and wall time.  With
+``--missions K``: K missions between random offices (same start poses for both) run with the vision
+executor on the learned graph + the memory exploration wrote, and on the ground-truth graph + a
+guided-tour memory; success is the true place at the end (the office the robot really stands in).
+One core (torch threads 1); this takes minutes per building.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+
+def _missions(score: dict, k: int, seed: int) -> dict:
+    """K missions on the learned graph and on the ground truth, from the same true start poses."""
+    import numpy as np
+    from agent.errors import BehavenavError
+    from agent.missions import build_memory, run_mission
+    from sim.locate import office_start_pose, true_place
+    from sim.world import World
+    objs = score["_objects"]
+    plan, truth, learned, memory = objs["plan"], objs["truth"], objs["graph"], objs["memory"]
+    inverse = {}
+    for node, gt in score["match"].items():
+        if learned.nodes[node].get("kind") == "office":
+            inverse.setdefault(gt, node)
+    offices = [o.id for o in plan.offices]
+    rng = np.random.default_rng([seed, 0xE7])
+    out = {"learned": 0, "truth": 0, "missions": k, "unplannable_on_learned": 0}
+    world = World(plan)
+    try:
+        tour = build_memory(world, truth)
+        for m in range(k):
+            a, b = rng.choice(offices, size=2, replace=False)
+            pose = office_start_pose(plan, str(a), seed * 1000 + m)
+            r = run_mission(world, truth, str(b), start_place=str(a), memory=tour, start_pose=pose)
+            out["truth"] += int(r.success)
+            if str(a) in inverse and str(b) in inverse:
+                try:
+                    run_mission(world, learned, inverse[str(b)], start_place=inverse[str(a)], memory=memory,
+                                start_pose=pose)
+                    out["learned"] += int(true_place(plan, truth, world.pose()) == str(b))
+                except BehavenavError:
+                    out["unplannable_on_learned"] += 1
+            else:
+                out["unplannable_on_learned"] += 1
+    finally:
+        world.close()
+    return out
+
+
+def main(argv=None) -> int:
+    import torch
+    from tqdm import tqdm
+    from agent.cli_explore import explore_building
+    from sim.splits import building_seed
+    torch.set_num_threads(1)
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--buildings", type=int, default=20)
+    ap.add_argument("--first", type=int, default=0, help="index of the first eval building")
+    ap.add_argument("--offices", type=int, default=8)
+    ap.add_argument("--missions", type=int, default=0, help="missions per building on each graph (0: none)")
+    ap.add_argument("--max-activations", type=int, default=None)
+    ap.add_argument("--max-steps", type=int, default=None)
+    ap.add_argument("--json", default=None)
+    args = ap.parse_args(argv)
+    rows = []
+    t0 = time.perf_counter()
+    for i in tqdm(range(args.first, args.first + args.buildings), desc="explore", unit="building", file=sys.stderr):
+        seed = building_seed("eval", i)
+        s = explore_building(seed, args.offices, max_activations=args.max_activations, max_steps=args.max_steps)
+        row = {k: s[k] for k in ("seed", "precision", "recall", "activations", "steps", "seconds", "stopped_by")}
+        row.update(edges=s["edges"], untried=len(s["untried"]), failed=len(s["failed"]),
+                   missing_places=len(s["missing_places"]), spurious_places=len(s["spurious_places"]),
+                   per_behavior=s["per_behavior"])
+        if args.missions:
+            row["missions"] = _missions(s, args.missions, seed)
+        rows.append(row)
+        print(f"seed {seed}: precision {row['precision']}, recall {row['recall']}, {row['activations']} "
+              f"activations, {row['steps']} steps, {row['seconds']} s, stopped: {row['stopped_by']}"
+              + (f", missions learned {row['missions']['learned']}/{args.missions} truth "
+                 f"{row['missions']['truth']}/{args.missions}" if args.missions else ""), flush=True)
+    learned = sum(r["edges"]["learned"] for r in rows)
+    correct = sum(r["edges"]["correct"] for r in rows)
+    true = sum(r["edges"]["truth"] for r in rows)
+    covered = sum(round((r["recall"] or 0) * r["edges"]["truth"]) for r in rows)
+    summary = {
+        "buildings": len(rows), "offices": args.offices,
+        "precision": round(correct / learned, 4) if learned else None,
+        "recall": round(covered / true, 4) if true else None,
+        "mean_activations": round(statistics.mean(r["activations"] for r in rows), 1),
+        "mean_steps": round(statistics.mean(r["steps"] for r in rows), 1),
+        "mean_seconds": round(statistics.mean(r["seconds"] for r in rows), 1),
+        "seconds": round(time.perf_counter() - t0, 1),
+    }
+    if args.missions:
+        summary["missions_learned"] = sum(r["missions"]["learned"] for r in rows)
+        summary["missions_truth"] = sum(r["missions"]["truth"] for r in rows)
+        summary["missions"] = args.missions * len(rows)
+    print(json.dumps(summary))
+    if args.json:
+        Path(args.json).write_text(json.dumps({"summary": summary, "buildings": rows}, indent=1) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

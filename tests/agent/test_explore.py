@@ -1,0 +1,124 @@
+"""Exploration: the passing-picture tracker, the rules for what to try next, and a few real activations."""
+import ast
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from agent.explore import AHEAD_REGIONS, Explorer, Look, Tracker, region_box
+from agent.graph import check_graph
+
+RGB = np.zeros((120, 160, 3), np.uint8)
+
+
+def _look(col, size=2, place=None):
+    return Look("corridor", None if col is None else 30 + col, col, 0.9 if col is not None else 0.1,
+                size if col is not None else 0, [], place, RGB, None if col is None else 30 + col)
+
+
+def _feed(cols, sizes=None):
+    t = Tracker(10)
+    sizes = sizes or [2] * len(cols)
+    out = []
+    for k, (c, s) in enumerate(zip(cols, sizes)):
+        got = t.update(_look(c, s), k)
+        if got is not None:
+            out.append((k, got.side))
+    return out
+
+
+def test_tracker_says_where_a_picture_leaves_the_view():
+    assert _feed([6, 7, 7, 8]) == [(3, "right")]
+    assert _feed([4, 3, 2, 1]) == [(3, "left")]
+    assert _feed([5, 6, None, None, 4]) == []          # lost in the middle of the image: not passed
+    assert _feed([6, 9]) == []                          # too short a track
+
+
+def test_a_big_picture_ahead_counts_only_when_approached():
+    grow = [1, 1, 2, 2, 3, 3, 4, 5, AHEAD_REGIONS]
+    assert _feed([5] * len(grow), grow) == [(len(grow) - 1, "ahead")]
+    assert _feed([5] * 9, [AHEAD_REGIONS] * 9) == []    # faced from the start (a lost robot at a wall)
+
+
+def test_region_box_covers_the_region():
+    assert region_box(0, 8, 10) == (0, 0, 16, 15)
+    assert region_box(79, 8, 10) == (144, 105, 160, 120)
+
+
+def test_explorer_cannot_read_the_pose():
+    """The explorer module imports nothing from the simulator: it only ever holds a Body."""
+    tree = ast.parse(Path(__file__).resolve().parents[2].joinpath("agent", "explore.py").read_text())
+    mods = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
+    mods |= {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
+    assert not any(m and m.split(".")[0] == "sim" for m in mods)
+
+
+class _NoBody:
+    def observe(self):
+        raise AssertionError("not used")
+
+    def act(self, vx, vy, omega):
+        raise AssertionError("not used")
+
+
+@pytest.fixture(scope="module")
+def explorer():
+    return Explorer(_NoBody())
+
+
+def test_offices_are_entered_only_from_a_door_reached_by_cf(explorer):
+    rec = explorer.rec
+    a = rec.door({"L1": "right"})
+    b = rec.door({"L2": "left"})
+    rec.add(a, "cf", b)
+    rec.add(rec.place("office-L1", "office", landmark="L1"), "oor", a)
+    explorer.tries.clear()
+    todo = set(explorer._todo())
+    assert (b, "iol") in todo and (a, "ior") in todo and ("office-L1", "ool") in todo
+    explorer.impossible |= {("office-L1", "ool"), (a, "cf"), (b, "cf")}
+    plan, item = explorer._next(a, arrived_by="oor")     # just left office-L1: past its door, so not ior
+    assert item == (b, "iol") and plan == [(a, "cf", b)]
+    plan, item = explorer._next(b, arrived_by="cf")
+    assert item == (b, "iol") and plan == []
+
+
+def test_a_few_real_activations(tmp_path):
+    """Explore a small building for three activations: the graph is a behavioral graph, the budget stops
+    it, and every command went through the body (the step count is the body's)."""
+    import torch
+    from sim.body import SimBody
+    from sim.floorplan import generate
+    from sim.locate import office_start_pose
+    from sim.world import World
+    torch.set_num_threads(1)
+    plan = generate(1000000, 4)
+    world = World(plan)
+    try:
+        world.reset_robot(*office_start_pose(plan, "O1", 0))
+        body = SimBody(world)
+        res = Explorer(body, max_activations=3).run()
+        assert res.stopped_by in ("activation budget", "lost")
+        assert res.activations >= 3 or res.stopped_by == "lost"
+        assert res.steps == len(body.true_trajectory()) - 1
+        check_graph(res.graph)
+        first = sorted(res.graph.out_edges("office-start", data="behavior"))
+        assert first and first[0][2] in ("ool", "oor")
+        assert res.graph.nodes[first[0][1]]["doors"] == {"start": "left" if first[0][2] == "ool" else "right"}
+        if len(res.memory):
+            mem = res.memory.save(tmp_path / "m.npz")
+            assert mem.exists()
+    finally:
+        world.close()
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--seed", "3", "--offices", "0"], "--offices must be"),
+    (["--seed", "3", "--offices", "4", "--start", "O9"], "not an office of this building"),
+    (["--seed", "3", "--max-steps", "0"], "--max-steps must be >= 1"),
+])
+def test_cli_errors_are_one_line(argv, words, capsys):
+    from agent.cli import main
+    assert main(["explore", *argv]) == 2
+    err = capsys.readouterr().err.strip()
+    assert words in err and "\n" not in err and "Traceback" not in err
