@@ -513,7 +513,8 @@ def _steps_of(group: list[Part], f: "_Features", text: str) -> list[Step]:
     # "Room-0, which is the room right after the computer": the name, not the kind said after it
     named = [pl for _, pl in f.places if pl.number is not None or pl.ident]
     dest = named[-1] if named else f.places[-1][1] if f.places else None
-    if "cross" in verbs and dest is not None and dest.kind == "room" and dest.number is None and door is None:
+    if ("cross" in verbs or f.across_word) and dest is not None and dest.kind == "room" and dest.number is None \
+            and door is None and "enter" not in verbs:
         dest = None  # "cross the room to the next corridor": the hall
         f.has_hall = True
     if f.across_word and f.corridor and door is None and dest is None and not lr:
@@ -522,7 +523,7 @@ def _steps_of(group: list[Part], f: "_Features", text: str) -> list[Step]:
         ordinal = None if door["ordinal"] == "another" else door["ordinal"]
         return [Turn(door["side"], f.at, ordinal, f.immediate, f.hall, words, f.again)]
     wants_in = "enter" in verbs or door is not None or dest is not None
-    if wants_in and (door is not None or dest is not None or not (f.corridor or f.has_hall)):
+    if wants_in and (door is not None or dest is not None or not (f.corridor or f.has_hall or f.junction_named)):
         side = (door["side"] if door and door["side"] else None) or (lr[0] if lr else None)
         if side is None and ("across" in f.sides or "straight" in f.sides):
             side = "across"

@@ -187,3 +187,16 @@ def test_ordinals_without_a_door_word_and_misspelt():
     # ... but an ordinal of a landmark is no count of doors
     (step,) = parse("pass another sofa on the left and turn right").steps
     assert (type(step), step.side, step.ordinal) == (Turn, "right", None)
+
+
+@pytest.mark.parametrize("text, step", [
+    ("Turn left into the intersection.", Turn("left", text="Turn left into the intersection")),
+    ("After passing the sofa on the left, veer left across the room.",
+     Turn("left", "hall", text="veer left across the room")),
+    ("the Kitchen is going to be the last door on your right.",
+     Enter("right", LAST, PlaceRef("kitchen"), "Kitchen is going to be the last door on your right")),
+])
+def test_into_a_junction_across_a_room_going_to_be(text, step):
+    """'into the intersection' is no door; 'across the room' (no number) is the hall; 'is going to
+    be' is one 'is'."""
+    assert parse(text).steps == (step,)
