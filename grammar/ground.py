@@ -291,7 +291,7 @@ def _turn(step: Turn, gi: GraphIndex, node: str, back, start: str) -> list[Segme
                 pen += cost
             hall = b.startswith("ch")
             if step.at == "end" and ("cf" in gi.out[x] or hall):
-                pen += WHERE_OFF if "cf" in gi.out[x] else WHERE_OFF // 2
+                pen += WHERE_OFF if "cf" in gi.out[x] else WHERE_OFF * 2
             elif step.at == "junction" and hall:
                 pen += WHERE_OFF // 3
             elif step.at == "hall" and not hall:

@@ -481,7 +481,10 @@ def _group_steps(group: list[Part], text: str) -> tuple[list[Step], bool]:
     if group[0].tag == "before" and group[0].value is None:
         return [], False  # "before you turn the corner, ...": a bound, not a step
     steps = _steps_of(group, f, text)
-    if f.after_where and steps and isinstance(steps[0], (Enter, Turn)):
+    if f.after_where == "hall" and steps and isinstance(steps[0], Follow) and steps[0].through is None:
+        # "continue down the corridor past the open area until it ends": through the hall first
+        steps = [Follow(through="hall", text=steps[0].text)] + steps
+    elif f.after_where and steps and isinstance(steps[0], (Enter, Turn)):
         words = text[group[0].start:group[-1].end]
         first: Step = Turn(None, "junction", text=words) if f.after_where == "junction" \
             else Follow(through="hall", text=words)

@@ -221,3 +221,19 @@ def test_the_door_beside_a_landmark_on_the_wall_ahead():
                            "Enter the door to the right of the bed.") == (["oor", "cf", "ccr", "iol"], "D")
     assert plan_of(g, "A", "exit right, enter the door to the left of the table")[1] == "E"
     assert plan_of(g, "A", "exit right, turn right and enter the office just on the right side of the bed")[1] == "D"
+
+
+def test_past_the_open_area_until_it_ends():
+    """'continue past the open area until it ends and make a left' crosses the hall first: the left
+    is at the corridor's end (D), not into the hall's left-hand corridor (E)."""
+    g = nx.DiGraph()
+    for u, b, v in [("A", "oor", "P1"), ("P1", "cf", "H"), ("H", "chs", "Q1"), ("H", "chl", "T1"),
+                    ("T1", "ior", "E"), ("Q1", "cf", "Q2"), ("Q2", "ccl", "R1"), ("Q2", "ccr", "S1"),
+                    ("R1", "ior", "D")]:
+        g.add_edge(u, v, behavior=b)
+    for n in g.nodes:
+        g.nodes[n].update(kind="office", name=f"Office-{n}") if len(n) == 1 else g.nodes[n].update(kind="point")
+    g.nodes["H"].update(kind="hall", name="Hall-0")
+    text = "Leave office and make a right. Continue down corridor past the open area until it ends and make a left. " \
+           "Enter the first door on the right."
+    assert plan_of(g, "A", text) == (["oor", "cf", "chs", "cf", "ccl", "ior"], "D")
