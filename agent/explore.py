@@ -69,6 +69,8 @@ CONTROL_DT = 0.1
 LOOK_AHEAD_M = 1.3                  # a passing picture is this far ahead when it leaves the view
 LOOK_SPEED = 0.5                    # m/s of the scripted look's straight moves
 LOOK_ANGLES = (-0.2, 0.0, 0.2)      # rad about facing the wall: the frontal views written for a new picture
+LOOK_BACK_M = 0.5                   # back away from the wall first: at ~1.5 m frontal views of one picture
+                                    # score 7-17 against its keys, other pictures below 2.1 (unknown: 5.6)
 
 
 # ------------------------------------------------------------------------------------------ perception
@@ -287,10 +289,12 @@ class Explorer:
 
     def _look_at(self, side: str) -> tuple[list[tuple[np.ndarray, int]], list[int], Counter]:
         """Frontal views of a picture just passed on ``side``: the scripted look (on until abeam of it,
-        face the wall, three views, face along the corridor again, back to where it stood)."""
+        face the wall, back off a little, three views, and the same moves undone to where it stood)."""
         turn = math.pi / 2 if side == "left" else -math.pi / 2
         self._straight(LOOK_AHEAD_M)
-        self._rotate(turn + LOOK_ANGLES[0])
+        self._rotate(turn)
+        self._straight(-LOOK_BACK_M)
+        self._rotate(LOOK_ANGLES[0])
         views, steps, votes = [], [], Counter()
         for k, a in enumerate(LOOK_ANGLES):
             if k:
@@ -300,7 +304,9 @@ class Explorer:
                 views.append((look.rgb, look.centre))
                 steps.append(self.steps)
                 votes[look.place] += 1
-        self._rotate(-(turn + LOOK_ANGLES[-1]))
+        self._rotate(-LOOK_ANGLES[-1])
+        self._straight(LOOK_BACK_M)
+        self._rotate(-turn)
         self._straight(-LOOK_AHEAD_M)
         return views, steps, votes
 
