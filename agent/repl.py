@@ -200,7 +200,7 @@ class Session:
         if self.stop_after == 0:
             self.stop.set()
         self._live, self._ended = LiveProgress(self.write), 0
-        with _stop_on_sigint(self.stop, lambda: self.write("\n")):
+        with _stop_on_sigint(self.stop, self._live.interrupt):
             try:
                 mission = go()
             finally:
@@ -373,6 +373,13 @@ class LiveProgress:
         if self.open:
             self.write("\n")
             self.open = False
+
+    def interrupt(self) -> None:
+        """Ctrl-C: the terminal echoed ``^C`` on the current line; what follows starts a new one."""
+        if self.open:
+            self.close()
+        else:
+            self.write("\n")
 
 
 @contextmanager
