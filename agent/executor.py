@@ -50,7 +50,8 @@ CONTROL_DT = 0.1            # s per control step (the robot's control period; th
 
 # step limits per activation (control steps); cf: per triplet of the run
 STEP_LIMIT = {"oo": 300, "io": 200, "oio": 300, "ch": 300, "cc": 200, "cf": 250}
-MISSION_STEP_BUDGET = 4000  # a whole mission, re-plans included
+MISSION_STEP_BUDGET = 4000
+MAX_REPLANS = 3  # a whole mission, re-plans included
 
 # smoothing windows
 PD_WINDOW, PD_NEED = 5, 4           # place type: 4 of the last 5 frames
@@ -132,7 +133,7 @@ class _Outcome:
     ok: bool
     ended_by: str
     steps: int
-    relocalised: str | None = None          # a place recognised instead of the expected one
+    relocalised: tuple[str, str] | None = None   # (graph place, why) perception puts the robot at instead
     stopped: bool = False
     recoveries: int = 0
 
@@ -204,18 +205,18 @@ class Executor:
                 res.executed += group
                 res.believed_place = group[-1][2]
                 continue
-            if out.relocalised is not None and self.replan:
-                new = self._replan(out.relocalised, goal, index)
+            if out.relocalised is not None and self.replan and res.replans < MAX_REPLANS:
+                new = self._replan(*out.relocalised, goal, index)
                 if new is not None:
                     res.replans += 1
-                    res.believed_place = new[0][0] if new else out.relocalised
+                    res.believed_place = out.relocalised[0]
                     if not new:               # already there
-                        res.believed_place = goal
+                        res.success = True
                         break
                     todo = group_activations(new)
                     continue
             res.failure = f"{out.ended_by} in {behavior}"
-            res.believed_place = out.relocalised
+            res.believed_place = out.relocalised[0] if out.relocalised else None
             break
         else:
             res.success = res.believed_place == goal
@@ -224,13 +225,10 @@ class Executor:
             res.failure = f"ended at {res.believed_place}"
         return res
 
-    def _replan(self, seen: str, goal: str, index: int) -> list[Triplet] | None:
-        """A new plan from the place where the picture ``seen`` says the robot is."""
+    def _replan(self, here: str, why: str, goal: str, index: int) -> list[Triplet] | None:
+        """A new plan from ``here``, where perception says the robot is."""
         from agent.errors import BehavenavError
-        here = self._place_of_picture(seen)
-        if here is None:
-            return None
-        self.on_event(ActivationEvent("relocalised", index, place=here, detail=f"recognised the picture of {seen}"))
+        self.on_event(ActivationEvent("relocalised", index, place=here, detail=why))
         try:
             new = plan_route(self.graph, here, goal)
         except BehavenavError:
@@ -238,6 +236,13 @@ class Executor:
         self.on_event(ActivationEvent("replan", index, place=here,
                                       detail=" ".join(format_triplet(t) for t in new) or "(already there)"))
         return new
+
+    def _where(self, stop: "_StopRule") -> tuple[str, str] | None:
+        """Where perception puts a robot whose activation went wrong: at the place of a picture, seen
+        steadily, that the run cannot be near (None when there is none)."""
+        seen = stop.unexpected_place()
+        here = self._place_of_picture(seen) if seen is not None else None
+        return (here, f"recognised the picture of {seen}") if here is not None else None
 
     def _place_of_picture(self, seen: str) -> str | None:
         """Graph place where a robot that sees picture ``seen`` in a corridor stands: the entrance whose
@@ -273,7 +278,7 @@ class Executor:
             if self.should_stop():
                 return _Outcome(False, "stopped", odo.steps, stopped=True)
             if odo.steps >= limit:
-                return _Outcome(False, "timeout", odo.steps, relocalised=stop.unexpected_place(),
+                return _Outcome(False, "timeout", odo.steps, relocalised=self._where(stop),
                                 recoveries=recoveries)
             if self.steps + odo.steps >= self.budget:
                 return _Outcome(False, "mission step budget spent", odo.steps)
@@ -281,7 +286,7 @@ class Executor:
             verdict = stop.update(seen, odo)
             if verdict is not None:
                 ok, why = verdict
-                return _Outcome(ok, why, odo.steps, relocalised=None if ok else stop.unexpected_place(),
+                return _Outcome(ok, why, odo.steps, relocalised=None if ok else self._where(stop),
                                 recoveries=recoveries)
             vx, vy, om = beh.act(obs.gray)
             fb = self.body.act(vx, vy, om)
@@ -294,7 +299,7 @@ class Executor:
             bumps = bumps + 1 if fb.collided else 0
             if still >= NO_PROGRESS_STEPS or bumps >= BUMP_STEPS:
                 if recoveries >= MAX_RECOVERIES:
-                    return _Outcome(False, "no progress", odo.steps, relocalised=stop.unexpected_place(),
+                    return _Outcome(False, "no progress", odo.steps, relocalised=self._where(stop),
                                     recoveries=recoveries)
                 recoveries += 1
                 self._unstick(odo, recoveries)
