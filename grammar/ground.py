@@ -103,6 +103,7 @@ class GraphIndex:
         self.places = PlaceIndex(graph)
         self._chains: dict[tuple[str, int], list[tuple[str, tuple[Edge, ...], int]]] = {}
         self._bfs: dict[str, dict[str, tuple[Edge, ...]]] = {}
+        self.rows: dict[tuple, list] = {}  # doors along a chain, counted (see _numbered)
 
     def is_place(self, node: str) -> bool:
         return self.places.is_place(node)
@@ -178,14 +179,26 @@ def _numbered(gi: GraphIndex, chain, side: Optional[str], back: Optional[str], s
     side only (the spec) and counting every position with a door on either side (kinder to graphs
     that miss doors nobody walked through), each with the ordinal of the last such door before the
     chain passes its next junction (for "the last door").  Doors at the first position do not
-    count when we just came out of one of them."""
+    count when we just came out of one of them.  Cached per graph: the same rows come up again and
+    again while one direction is grounded."""
+    skip_first = back is not None and back not in TURNS
+    mode = mode or COUNT_MODE
+    key = (id(chain), side, skip_first, start, mode)
+    cached = gi.rows.get(key)
+    if cached is None:
+        cached = gi.rows[key] = _count_rows(gi, chain, side, skip_first, start, mode)
+    return cached
+
+
+def _count_rows(gi: GraphIndex, chain, side: Optional[str], skip_first: bool, start: str,
+                mode: str) -> list[tuple[int, str, str, "Count"]]:
     wanted = _SIDE_DOOR[side]
     out = []
     seen_positions = 0
     seen_wanted = 0
     for i, (x, _, passes, _) in enumerate(chain):
         o = gi.out[x]
-        if i == 0 and back is not None and back not in TURNS:
+        if i == 0 and skip_first:
             continue
         doors = [(b, o[b]) for b in ("iol", "ior") if b in o and o[b] != start]
         if not doors:
@@ -202,7 +215,6 @@ def _numbered(gi: GraphIndex, chain, side: Optional[str], back: Optional[str], s
     for _, _, _, same, anyn, passes in out:
         last_same[passes] = max(last_same.get(passes, 0), same)
         last_any[passes] = max(last_any.get(passes, 0), anyn)
-    mode = mode or COUNT_MODE
     return [(i, b, t, Count(anyn if mode == "any" else same, anyn, last_same[passes], last_any[passes]))
             for i, b, t, same, anyn, passes in out]
 
