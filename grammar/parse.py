@@ -325,15 +325,22 @@ def _turn_only(cur: list[Part]) -> bool:
 
 
 def _drop_intensifiers(parts: list[Part], text: str) -> list[Part]:
-    """'right past the clock', 'right before the vase': 'right' means 'just', not a side.
+    """'right past the clock', 'right before the vase', 'the door right across the hall': 'right'
+    means 'just', not a side.
 
     Only when 'right' directly precedes the next route word and follows no turn verb and no
     'the'/'your' ("the door on the right just past the tv" keeps its side)."""
     out = []
     for i, part in enumerate(parts):
         nxt = parts[i + 1] if i + 1 < len(parts) else None
-        if (part.tag == "side" and part.value == "right" and nxt is not None
-                and nxt.tag in ("past", "before", "after", "at", "away", "immediate", "until")
+        if part.tag == "door" and part.value["side"] == "right" and nxt is not None \
+                and (nxt.tag in ("past", "before", "after") or (nxt.tag == "side" and nxt.value == "across")) \
+                and not text[part.end:nxt.start].strip() \
+                and re.fullmatch(r"\S+\s+right", text[part.start:part.end], re.I):
+            part = Part("door", dict(part.value, side=None), part.start, part.end)  # "the door right across / past"
+        elif (part.tag == "side" and part.value == "right" and nxt is not None
+                and (nxt.tag in ("past", "before", "after", "at", "away", "immediate", "until")
+                     or (nxt.tag == "side" and nxt.value == "across"))  # "the room right across the hall"
                 and not text[part.end:nxt.start].strip()
                 and not re.search(r"\b(the|your|to|on)\s*$", text[max(0, part.start - 6):part.start], re.I)
                 and not _after_turn_verb(parts, i)

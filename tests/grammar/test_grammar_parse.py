@@ -200,3 +200,11 @@ def test_into_a_junction_across_a_room_going_to_be(text, step):
     """'into the intersection' is no door; 'across the room' (no number) is the hall; 'is going to
     be' is one 'is'."""
     assert parse(text).steps == (step,)
+
+
+@pytest.mark.parametrize("text", ["Leave the bathroom and go into the door right across the hall.",
+                                  "Go out Office-4 and enter the room right across the hall."])
+def test_right_across_is_just_across(text):
+    assert parse(text).steps[-1].side == "across"
+    # ... "on the right across from the sofa" keeps its side
+    assert parse("enter the door on the right across from the sofa").steps[0].side == "right"
