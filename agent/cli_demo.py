@@ -89,8 +89,10 @@ def run(args: argparse.Namespace) -> int:
                "expert": "the expert (ground truth: RRT* + spline + controller; not vision)"}[robot.executor]
         print(f"executing   with {how}")
         live = LiveProgress(_write)
-        mission = robot.run(plan, direction=direction, on_event=live)
-        live.close()
+        try:
+            mission = robot.run(plan, direction=direction, on_event=live)
+        finally:
+            live.close()
         robot.save_map(out / "route.png", title=f"seed {args.seed}: {args.start} -> {mission.goal}: \"{direction}\"")
         robot.save_view(out / "view.png")
         print(f"route       {out / 'route.png'}   first-person view at the end: {out / 'view.png'}")
