@@ -578,6 +578,9 @@ def _steps_of(group: list[Part], f: "_Features", text: str) -> list[Step]:
         return [Turn(None, "junction", f.ordinal if isinstance(f.ordinal, int) else None, f.immediate, None, words)]
     if f.until is not None or f.doors_passed is not None:
         return [Follow(until=f.until, doors=f.doors_passed, hall=f.hall, text=words)]
+    if not verbs and len(group) == 1 and lr and re.search(
+            r"\bto\s+(the|your)\s+$", text[max(0, group[0].start - 9):group[0].start], re.I):
+        return [Turn(lr[0], text=words)]  # "out the door and to the right"
     if not verbs:
         return []  # "... the clock to your right": a side with no verb describes a landmark
     return [Follow(text=words, landmark=f.by_landmark)]

@@ -208,3 +208,11 @@ def test_right_across_is_just_across(text):
     assert parse(text).steps[-1].side == "across"
     # ... "on the right across from the sofa" keeps its side
     assert parse("enter the door on the right across from the sofa").steps[0].side == "right"
+
+
+def test_a_bare_to_the_right_after_leaving_is_the_way_out():
+    steps = parse("Out the door and to the right then enter the first door to your left.").steps
+    assert [(type(s), s.side) for s in steps] == [(Exit, "right"), (Enter, "left")]
+    # ... while a side with no verb after a landmark describes the landmark
+    assert [type(s) for s in parse("exit left, pass the clock to your right, enter the first door").steps] == \
+        [Exit, Enter]
