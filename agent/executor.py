@@ -51,7 +51,8 @@ CONTROL_DT = 0.1            # s per control step (the robot's control period; th
 # step limits per activation (control steps); cf: per triplet of the run
 STEP_LIMIT = {"oo": 300, "io": 200, "oio": 300, "ch": 300, "cc": 200, "cf": 250}
 MISSION_STEP_BUDGET = 4000
-MAX_REPLANS = 3  # a whole mission, re-plans included
+MAX_REPLANS = 3
+SHORT_HOP_M = 2.0                   # neighbouring doors closer than this on the map: see Executor._next_door  # a whole mission, re-plans included
 
 # smoothing windows
 PD_WINDOW, PD_NEED = 5, 4           # place type: 4 of the last 5 frames
@@ -186,12 +187,17 @@ class Executor:
         if not plan:
             res.success = True
             return res
-        todo, index = group_activations(plan), 0
+        todo, index, hurried = group_activations(plan), 0, False
         while todo:
             group = todo.pop(0)
             behavior = group[0][1]
             self.on_event(ActivationEvent("start", index, behavior, list(group)))
-            out = self._activation(group)
+            if hurried and behavior == "cf":
+                # the door beside the robot's own: the oo before stopped at it (see _next_door)
+                out, hurried = _Outcome(True, "next door: already there", 0), False
+            else:
+                hurried = FAMILY_OF[behavior] == "oo" and bool(todo) and self._next_door(todo[0])
+                out = self._activation(group, hurry=hurried)
             self.steps += out.steps
             end = ActivationEvent("end", index, behavior, list(group), steps=out.steps, ended_by=out.ended_by,
                                   ok=out.ok, detail=f"{out.recoveries} un-sticking manoeuvres" if out.recoveries else "")
@@ -264,12 +270,23 @@ class Executor:
         b.reset()
         return b
 
-    def _activation(self, group: list[Triplet]) -> _Outcome:
+    def _next_door(self, group: list[Triplet]) -> bool:
+        """A one-triplet cf to a neighbouring door (at most SHORT_HOP_M away on the map) that is entered
+        next.  Right after leaving an office, oo would settle past that door; instead it hands over to
+        the io as soon as the robot is out in the corridor, and the cf is skipped."""
+        if len(group) != 1 or group[0][1] != "cf":
+            return False
+        u, _, v = group[0]
+        a, b = self.graph.nodes[u], self.graph.nodes[v]
+        into_office = any(self.graph.nodes[w].get("kind") == "office" for w in self.graph.successors(v))
+        return into_office and "x" in a and "x" in b and math.hypot(a["x"] - b["x"], a["y"] - b["y"]) <= SHORT_HOP_M
+
+    def _activation(self, group: list[Triplet], hurry: bool = False) -> _Outcome:
         behavior = group[0][1]
         fam = FAMILY_OF[behavior]
         beh = self._behavior(behavior)
         limit = STEP_LIMIT[fam] * (len(group) if fam == "cf" else 1)
-        stop = _StopRule(self, group)
+        stop = _StopRule(self, group, hurry)
         odo = Odometry()
         still = bumps = recoveries = 0
         prev: np.ndarray | None = None
@@ -321,8 +338,9 @@ class Executor:
 class _StopRule:
     """When an activation is done, from smoothed percepts and own odometry (see the module docstring)."""
 
-    def __init__(self, ex: Executor, group: list[Triplet]) -> None:
+    def __init__(self, ex: Executor, group: list[Triplet], hurry: bool = False) -> None:
         g = ex.graph
+        self.hurry = hurry
         self.behavior = group[0][1]
         self.fam = FAMILY_OF[self.behavior]
         self.target = group[-1][2]
@@ -380,6 +398,8 @@ class _StopRule:
                 self.onset = odo.distance
             elif self.onset is not None and not self._steady("corridor"):
                 self.onset = None                     # a glimpse of the corridor through the door
+            if self.hurry and self.onset is not None:
+                return True, "pd corridor (next door)"
             if (self.onset is not None and odo.distance - self.onset >= OO_AFTER_M
                     and max(self.omegas) <= OO_SETTLED):
                 return True, "pd corridor, turn settled"
