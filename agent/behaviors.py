@@ -91,8 +91,9 @@ class Behavior:
             if not getattr(self.net, "omega_bins", 0):
                 return to_command(self.net(stack.unsqueeze(0), self.subgoal)[0].numpy())
             out = self.net.branch(stack.unsqueeze(0), self.subgoal)[0].numpy()
-        from agent.models import choose_omega
-        self._omega = choose_omega(out[2:], self.net.centres.numpy(), self._omega)
+        from agent.models import KEEP_MODE, KEEP_MODE_OF, choose_omega
+        self._omega = choose_omega(out[2:], self.net.centres.numpy(), self._omega,
+                                   KEEP_MODE_OF.get(self.family, KEEP_MODE))
         return to_command(np.array([out[0], out[1], self._omega]))
 
 

@@ -158,6 +158,9 @@ def decode_omega(logits: torch.Tensor, centres: torch.Tensor) -> torch.Tensor:
 
 #: a mode of the omega distribution stays chosen while its mass is at least this fraction of the top one's
 KEEP_MODE = 0.4
+#: per family, where validation buildings preferred another value (``behavenav eval behaviors --split val
+#: --behavior oo --trials 100``: keep 0.4 -> 98, 0.2 -> 100, 0.1 -> 100; oio: 0.4 -> 96, 0.2 -> 94)
+KEEP_MODE_OF = {"oo": 0.2}
 
 
 def choose_omega(logits: np.ndarray, centres: np.ndarray, previous: float | None = None,
