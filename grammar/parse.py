@@ -377,6 +377,7 @@ class _Features:
         self.through: Optional[str] = None
         self.ordinal: object = None  # of a junction ("the second corner")
         self.doors_passed: Optional[int] = None
+        self.doors_down: Optional[int] = None  # "4 doors down" (not "past 4 doors")
         tags = {p.tag for p in group}
         self.immediate = "immediate" in tags
         self.after_where: Optional[str] = None
@@ -419,6 +420,8 @@ class _Features:
                 continue
             if p.tag == "count" and p.value[1] == "door":
                 self.doors_passed = p.value[0]
+                if text[p.start:p.end].lower().endswith("down"):
+                    self.doors_down = p.value[0]
                 continue
             rel = p.tag if p.tag in ("at", "until", "to", "through") else None
             obj = p.value if rel else p
@@ -532,6 +535,8 @@ def _steps_of(group: list[Part], f: "_Features", text: str) -> list[Step]:
     if door and door["nth_side"] and dest is None and "enter" not in verbs:
         ordinal = None if door["ordinal"] == "another" else door["ordinal"]
         return [Turn(door["side"], f.at, ordinal, f.immediate, f.hall, words, f.again)]
+    if f.doors_down and lr and door is None and "turn" not in verbs:
+        return [Enter(lr[0], f.doors_down, dest, words)]  # "your destination is 4 doors down on the left"
     wants_in = "enter" in verbs or door is not None or dest is not None
     if wants_in and (door is not None or dest is not None or not (f.corridor or f.has_hall or f.junction_named)):
         side = (door["side"] if door and door["side"] else None) or (lr[0] if lr else None)

@@ -216,3 +216,14 @@ def test_a_bare_to_the_right_after_leaving_is_the_way_out():
     # ... while a side with no verb after a landmark describes the landmark
     assert [type(s) for s in parse("exit left, pass the clock to your right, enter the first door").steps] == \
         [Exit, Enter]
+
+
+@pytest.mark.parametrize("text, side, ordinal", [
+    ("Your destination is 4 doors down on the left hand side.", "left", 4),
+    ("Take a right. It will be the 3rd door down on the right, directly after the sink.", "right", 3),
+    ("3 doors down on your left is office-18", "left", 3),
+])
+def test_doors_down(text, side, ordinal):
+    """'N doors down on the left' is the N-th door on the left; 'down' there starts no new step."""
+    step = parse(text).steps[-1]
+    assert (type(step), step.side, step.ordinal) == (Enter, side, ordinal)
