@@ -155,6 +155,14 @@ def run(args: argparse.Namespace) -> int:
         v = getattr(args, flag)
         if v is not None and v < 1:
             raise BehavenavError(f"--{flag.replace('_', '-')} must be >= 1, got {v}")
+    for flag in ("graph_out", "memory_out", "png", "json"):   # fail now, not after minutes of exploring
+        out = getattr(args, flag)
+        if out:
+            try:
+                Path(out).parent.mkdir(parents=True, exist_ok=True)
+            except OSError as exc:
+                raise BehavenavError(f"cannot create the folder of --{flag.replace('_', '-')} {out}: "
+                                     f"{exc.strerror or exc}") from None
     score = explore_building(args.seed, args.offices, args.start, max_activations=args.max_activations,
                              max_steps=args.max_steps, on_event=None if args.quiet else _print_event)
     objs = score.pop("_objects")
