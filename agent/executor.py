@@ -2,31 +2,37 @@
 
 It sees what the robot sees and knows what it commanded, nothing more: a :class:`agent.observation.Body`
 gives camera frames and collision flags, never a pose (this module imports nothing from ``sim``; a test
-checks it).  The behavioral graph is its map and the landmark memory its knowledge of the pictures.
+checks it).  The behavioral graph is its map, the landmark memory its knowledge of the pictures, and
+``picture_sides`` what the guided tour said about each office picture (hung before or past its door).
 
 Behaviors do not know when to stop; perception does (paper §III-C), smoothed over a few frames because
 ``pd`` and ``lmpd`` are per-frame classifiers:
 
-* ``oo`` (ool/oor): ``pd`` says corridor steadily, then the turn has settled (small commanded omega)
-  after a little more travel (own odometry: commanded velocities integrated, i.e. proprioception);
+* ``oo`` (ool/oor): ``pd`` says corridor steadily (after at least OO_MIN_M of travel), then the turn
+  has settled (small commanded omega) after OO_AFTER_M more metres of own odometry (commanded
+  velocities integrated: proprioception, not the pose).  When the next door along is the goal's and
+  at most SHORT_HOP_M away on the map, oo hands over to io as soon as the robot is in the corridor
+  (it would otherwise settle past that door) and the one-triplet cf is skipped;
 * ``cf`` (a run of consecutive cf triplets is ONE activation): ends at the run's last place.  An
   entrance is marked by the pictures of the offices behind its doors, which hang on the corridor wall
-  beside each door; the run stops when ``lmpd`` has recognised one of them for a few frames and the
-  best-matching image region has reached the side of the image (the picture is about to leave the
-  view, so the robot is 1.5-2 m before it, where io training episodes start).  A junction arrival is
-  marked by its own picture: on the right-hand wall before the junction when the corridor goes on
-  (same rule), else on the wall ahead (stop after CF_AHEAD_M more metres of own odometry).  A hall
-  mouth ends on ``pd`` "hall";
-* ``io``/``oio``: ``pd`` office steadily (for oio: after having been in the corridor), plus a little
-  more travel so that the whole body is through the door;
+  beside each door; once ``lmpd`` recognises one of them in 2 of 4 frames and its best-matching image
+  region reaches the side of the image, the robot is about 1.7 m before the picture: it goes on 0.05 m
+  if the picture hangs past its door, 1.8 m if before it (io episodes start 0.5-2 m before the door).
+  A junction arrival is marked by its own picture: on the right-hand wall before the junction when the
+  corridor goes on (same rule, 2.5 m on), else on the wall ahead (CF_AHEAD_M after it is first seen
+  steadily).  A hall mouth ends on ``pd`` "hall";
+* ``io``/``oio``: ``pd`` office steadily once the commanded turn towards the door is done (oio: after
+  having been in the corridor), plus a little more travel so that the whole body is through the door;
 * ``ch``/``cc``: the commanded turn is done (integrated omega within a tolerance of the intended
   turn) and the robot is out in the exit corridor (``pd`` corridor, enough travel).
 
-Trouble: every activation has a step limit; no progress (the image hardly changes, or the bumper keeps
-hitting) ends it; a picture of a place that the run cannot be near, seen steadily, makes the executor
-re-localise at that place and, with ``replan``, plan again from there with
-:func:`agent.planner.plan_route` (beyond the paper).  A mission never wanders forever: it has a total
-step budget.  Everything is reported through ``on_event`` (see :mod:`agent.progress`).
+Trouble: every activation has a step limit; when the robot is stuck (the image stands still, or the
+bumper keeps hitting) it backs off and turns on the spot, at most MAX_RECOVERIES times, before the
+activation fails with "no progress".  A picture of a place that the run cannot be near, seen steadily,
+makes the executor re-localise at that place when an activation fails and, with ``replan``, plan again
+from there with :func:`agent.planner.plan_route` (beyond the paper; at most MAX_REPLANS times).  A
+mission never wanders forever: it has a total step budget.  Everything is reported through
+``on_event`` (see :mod:`agent.progress`).
 """
 from __future__ import annotations
 
@@ -65,6 +71,7 @@ CF_JUNCTION_EXTRA_M = 1.8           # ... and this much more for a junction arri
 CF_LOST_AFTER_M = 0.8               # metres on after a steadily seen target left the view without reaching the side
 LOST_FRAMES = 3                     # a steadily seen target gone for this many frames: it left the view
 OO_AFTER_M, IO_AFTER_M, TURN_AFTER_M = 1.0, 0.9, 1.0
+OIO_CORRIDOR_M = 0.6                # oio: metres driven while pd says corridor before the far office counts
 OO_MIN_M = 1.0                      # an office is left after at least this much travel
 OO_SETTLED = 0.35                   # rad/s: the turn onto the corridor is over when |omega| stays below
 TURN_TOL = math.radians(25)
@@ -87,7 +94,9 @@ class Percept:
 
 
 class Senses:
-    """pd + lmpd on one frame, with the image column where the recognised picture is."""
+    """pd + lmpd on one frame, with the image column where the recognised picture is.  The column needs
+    the per-region match, which LandmarkMemory does not expose, so this reads its keys and slots (the
+    same scoring as :meth:`LandmarkMemory.detect`, one query pass per frame)."""
 
     def __init__(self, pd: PlaceDetector, memory: LandmarkMemory) -> None:
         import torch
@@ -371,6 +380,7 @@ class _StopRule:
         self.lost = 0
         self.onset: float | None = None
         self.left_office = False
+        self.streak: float | None = None
         self.omegas: deque[float] = deque(maxlen=3)
 
     def _steady(self, place_type: str) -> bool:
@@ -406,7 +416,13 @@ class _StopRule:
             return None
         if fam in ("io", "oio"):
             if fam == "oio" and not self.left_office:
-                self.left_office = self._steady("corridor") or (seen.place_type == "corridor" and odo.distance > 1.5)
+                # out in the corridor: a run of corridor frames while driving on (a glimpse of the
+                # corridor through the door, turning on the spot, is not enough)
+                if seen.place_type != "corridor":
+                    self.streak = None
+                elif self.streak is None:
+                    self.streak = odo.distance
+                self.left_office = self.streak is not None and odo.distance - self.streak >= OIO_CORRIDOR_M
                 return None
             turned = fam == "oio" or abs(odo.yaw - _turn_angle(self.behavior)) <= IO_TURN_TOL
             if self.onset is None and self._steady("office") and turned:
