@@ -87,7 +87,10 @@ class NavNet(nn.Module):
         self.fc = nn.Linear(self.features + len(SUBGOALS), self.hidden)
         self.outs = 3 if not self.omega_bins else 2 + self.omega_bins    # per subgoal branch
         self.heads = nn.Linear(self.hidden, self.outs * len(SUBGOALS))   # one branch per subgoal
-        self.register_buffer("centres", torch.linspace(-1.0, 1.0, max(self.omega_bins, 2)))
+        if self.omega_bins:          # only then: weight files of regressed-omega nets have no such key
+            self.register_buffer("centres", torch.linspace(-1.0, 1.0, self.omega_bins))
+        else:
+            self.centres = None
         self.register_buffer("mean", torch.tensor(128.0))
         self.register_buffer("std", torch.tensor(64.0))
 

@@ -97,3 +97,14 @@ def test_nets_are_shared_between_behaviors_of_a_family(tmp_path):
     a, b = load_behavior("ool", tmp_path), load_behavior("oor", tmp_path)
     assert a.net is b.net and a.memory is not b.memory
     assert isinstance(a, Behavior) and load_net("oo", tmp_path)[0] is a.net
+
+
+def test_every_shipped_weight_file_loads_and_acts():
+    """Weight files written before a change of NavNet (e.g. omega bins) must still load."""
+    from agent.behaviors import load_behavior
+    from agent.vocabulary import BEHAVIORS
+    img = np.zeros((120, 160), np.uint8)
+    for name in BEHAVIORS:
+        b = load_behavior(name)
+        b.reset()
+        assert len(b.act(img)) == 3
