@@ -45,6 +45,13 @@ def vision_available() -> bool:
         return False
 
 
+def one_thread() -> None:
+    """Torch on one thread: the behavior nets are tiny (milliseconds a frame), and more threads only
+    fight the renderer and other jobs for cores.  The command-line front ends call this."""
+    import torch
+    torch.set_num_threads(1)
+
+
 def resolve_executor(name: str) -> str:
     """"auto" -> "vision" where it exists, else "expert"; an unknown name is a clear error."""
     if name not in EXECUTORS:

@@ -62,6 +62,8 @@ def run(args: argparse.Namespace) -> int:
     from agent.graph import format_triplet
     from agent.repl import LiveProgress
 
+    from agent.api import one_thread
+    one_thread()
     t0 = time.time()
     out = _out_dir(args.out)
     if args.offices < 1:

@@ -45,6 +45,8 @@ def run(args: argparse.Namespace) -> int:
         seed, offices = (0 if args.seed is None else args.seed), (16 if args.offices is None else args.offices)
     else:
         seed, offices = args.seed, args.offices
+    from agent.api import one_thread
+    one_thread()
     session = Session(seed=seed, offices=offices, graph=args.graph, start=args.start, executor=args.executor,
                       gui=args.gui, say=print, write=_write)
     try:

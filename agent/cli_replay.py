@@ -25,6 +25,8 @@ def register(subparsers) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     from agent.transcript import load_transcript, replay
     transcripts = [load_transcript(f) for f in args.files]      # all readable before any is run
+    from agent.api import one_thread
+    one_thread()
     t0, passed, failed, bad_files = time.time(), 0, 0, []
     with tempfile.TemporaryDirectory(prefix="behavenav-replay-") as tmp:
         for t in transcripts:
