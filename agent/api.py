@@ -269,7 +269,7 @@ class Robot:
         """Parse and ground ``direction`` from where the robot believes it is (raises DirectionError)."""
         from grammar.translate import translate
         if self.place is None:
-            raise DirectionError("the robot does not know where it is; :reset puts it back in its start office")
+            raise DirectionError("the robot does not know where it is (a mission failed); reset it to its start office (:reset, Robot.reset())")
         text = " ".join(direction.split())
         if not text:
             raise DirectionError("say where to go, e.g. \"leave the office and turn left\"")
@@ -284,7 +284,7 @@ class Robot:
         """The plan with the fewest activations from the believed place to ``place``."""
         from agent.planner import plan_route
         if self.place is None:
-            raise DirectionError("the robot does not know where it is; :reset puts it back in its start office")
+            raise DirectionError("the robot does not know where it is (a mission failed); reset it to its start office (:reset, Robot.reset())")
         try:
             return plan_route(self.graph, self.place, place)
         except BehavenavError as exc:
