@@ -40,18 +40,20 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--json", default=None, metavar="PATH", help="write the report as JSON here")
     p.add_argument("--png-dir", default=None, metavar="DIR", help="write a map PNG of every failed mission here")
     p.add_argument("--no-replan", action="store_true", help="do not re-localise and re-plan (the paper's executor)")
+    p.add_argument("--split", choices=("eval", "val"), default="eval",
+                   help="buildings: eval (reported) or val (for tuning run-time settings; default eval)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
     return p
 
 
-def mission_jobs(maps: int, missions: int, seed: int, offices: int) -> list[dict]:
+def mission_jobs(maps: int, missions: int, seed: int, offices: int, split: str = "eval") -> list[dict]:
     """One job per building: its seed and its missions (start, goal, start-pose seed), fixed by ``seed``."""
     from sim.floorplan import generate
     from sim.splits import building_seed
     jobs = []
     for i in range(maps):
-        bseed = building_seed("eval", i)
+        bseed = building_seed(split, i)
         ids = [o.id for o in generate(bseed, offices).offices]
         rng = np.random.default_rng([seed, bseed])
         ms = []
@@ -146,7 +148,7 @@ def _ray_results(tasks, workers: int, address: str):
 
 def evaluate(maps: int = 10, missions: int = 5, seed: int = 0, offices: int = OFFICES, workers: int = 1,
              ray_address: str | None = None, weights=None, png_dir: str | None = None, replan: bool = True,
-             progress: bool = True) -> dict:
+             progress: bool = True, split: str = "eval") -> dict:
     """Run every mission; the report dict (see :func:`summarise`)."""
     from tqdm import tqdm
     for name, v in (("--maps", maps), ("--missions", missions), ("--workers", workers), ("--offices", offices)):
@@ -155,7 +157,7 @@ def evaluate(maps: int = 10, missions: int = 5, seed: int = 0, offices: int = OF
     if ray_address is not None and not ray_address.strip():
         raise BehavenavError("--ray needs an address, or 'local'")
     t0 = time.perf_counter()
-    jobs = mission_jobs(maps, missions, seed, offices)
+    jobs = mission_jobs(maps, missions, seed, offices, split)
     tasks = [(j, weights, png_dir, replan) for j in jobs]
     results: list[dict] = []
     bar = tqdm(total=maps * missions, desc="eval missions", unit="mission", disable=not progress, file=sys.stderr,
@@ -179,7 +181,8 @@ def evaluate(maps: int = 10, missions: int = 5, seed: int = 0, offices: int = OF
     finally:
         bar.close()
     results.sort(key=lambda r: (r["map"], r["index"]))
-    return summarise(results, seed=seed, maps=maps, offices=offices, seconds=time.perf_counter() - t0, replan=replan)
+    return summarise(results, seed=seed, maps=maps, offices=offices, seconds=time.perf_counter() - t0, replan=replan,
+                     split=split)
 
 
 def summarise(results: list[dict], **info) -> dict:
@@ -200,13 +203,14 @@ def summarise(results: list[dict], **info) -> dict:
             "failures": dict(sorted(failures.items(), key=lambda kv: -kv[1])),
             "steps_per_second": steps / secs if secs else None,
             "mean_mission_seconds": secs / max(1, n),
-            "split": "eval", "designs": "held out (design % 5 == 0)", "paper": PAPER,
+            "designs": "held out (design % 5 == 0)", "paper": PAPER,
             **{k: (round(v, 1) if isinstance(v, float) else v) for k, v in info.items()},
             "results": results}
 
 
 def format_report(r: dict) -> str:
-    lines = [f"missions on {r['maps']} evaluation buildings ({r['offices']} offices, held-out landmark designs), seed {r['seed']}"
+    where = "validation" if r.get("split") == "val" else "evaluation"
+    lines = [f"missions on {r['maps']} {where} buildings ({r['offices']} offices, held-out landmark designs), seed {r['seed']}"
              + ("" if r.get("replan", True) else ", no re-planning"),
              "",
              f"{'':24}{'ours':>10}{'paper':>10}",
@@ -227,7 +231,7 @@ def format_report(r: dict) -> str:
 
 def run(args: argparse.Namespace) -> int:
     report = evaluate(args.maps, args.missions, args.seed, args.offices, args.workers, args.ray, args.weights,
-                      args.png_dir, replan=not args.no_replan, progress=not args.quiet)
+                      args.png_dir, replan=not args.no_replan, progress=not args.quiet, split=args.split)
     print(format_report(report))
     if args.json:
         path = Path(args.json)

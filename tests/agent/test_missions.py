@@ -91,6 +91,12 @@ def test_mission_jobs_are_deterministic_and_between_two_offices():
             assert m["start"] != m["goal"] and m["start"].startswith("O") and m["goal"].startswith("O")
 
 
+def test_mission_jobs_of_the_val_split_use_validation_buildings_only():
+    from sim.splits import split_of
+    val, ev = mission_jobs(2, 1, 0, 8, "val"), mission_jobs(2, 1, 0, 8)
+    assert {split_of(j["building"]) for j in val} == {"val"} and {split_of(j["building"]) for j in ev} == {"eval"}
+
+
 def test_failure_causes_are_counted_without_place_names():
     assert failure_cause("timeout in ccr") == "timeout in ccr"
     assert failure_cause("believed at O16, really at EO15l") == "believed at, really at"
