@@ -13,7 +13,6 @@ reaches the explorer.  ``--json`` writes ``{"precision", "recall", "per_behavior
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from collections import Counter
 from pathlib import Path
@@ -188,11 +187,7 @@ def run(args: argparse.Namespace) -> int:
         save_graph_diff_png(objs["plan"], objs["truth"], score, args.png)
         print(f"differences: {args.png}")
     if args.json:
-        path = Path(args.json)
-        try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_text(json.dumps(score, indent=1, default=str) + "\n")
-        except OSError as exc:
-            raise BehavenavError(f"cannot write --json {path}: {exc.strerror or exc}") from None
+        from agent.reports import write_json_report
+        write_json_report(args.json, score, default=str)
     return 0
 

@@ -20,7 +20,6 @@ looking at the eval buildings.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import multiprocessing as mp
 import sys
@@ -294,10 +293,6 @@ def run(args: argparse.Namespace) -> int:
         pngs = failure_pngs(res["trials"], args.png_dir)
         print(f"{len(pngs)} PNGs of failed trials in {args.png_dir}")
     if args.json:
-        path = Path(args.json)
-        try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_text(json.dumps(res, indent=1) + "\n")
-        except OSError as exc:
-            raise BehavenavError(f"cannot write --json {path}: {exc.strerror or exc}") from None
+        from agent.reports import write_json_report
+        write_json_report(args.json, res)
     return 0

@@ -11,9 +11,7 @@ at the end.  Buildings are independent: ``--workers`` processes (spawn) or Ray t
 from __future__ import annotations
 
 import argparse
-import json
 import multiprocessing as mp
-import os
 import re
 import sys
 import time
@@ -119,38 +117,12 @@ def _building_task(args) -> list[dict]:
     return run_building(job, weights, png_dir, replan)
 
 
-def _ray_results(tasks, workers: int, address: str):
-    try:
-        import ray
-    except ImportError:
-        raise BehavenavError("--ray needs Ray: pip install ray") from None
-    repo = os.pathsep.join(filter(None, [str(Path(__file__).resolve().parents[1]), os.environ.get("PYTHONPATH")]))
-    local = address == "local"
-    started = not ray.is_initialized()
-    if started:
-        try:
-            ray.init(address=None if local else address, num_cpus=workers if local else None, include_dashboard=False,
-                     log_to_driver=False, runtime_env={"env_vars": {"PYTHONPATH": repo}} if local else None)
-        except Exception as exc:
-            raise BehavenavError(f"cannot start/connect Ray at {address!r}: {exc}".splitlines()[0]) from None
-    remote = ray.remote(num_cpus=1, max_retries=1)(_building_task)
-    pending = [remote.remote(t) for t in tasks]
-    try:
-        while pending:
-            ready, pending = ray.wait(pending, num_returns=1)
-            yield ray.get(ready[0])
-    finally:
-        for ref in pending:
-            ray.cancel(ref, force=True)
-        if started:
-            ray.shutdown()
-
-
 def evaluate(maps: int = 10, missions: int = 5, seed: int = 0, offices: int = OFFICES, workers: int = 1,
              ray_address: str | None = None, weights=None, png_dir: str | None = None, replan: bool = True,
              progress: bool = True, split: str = "eval") -> dict:
     """Run every mission; the report dict (see :func:`summarise`)."""
     from tqdm import tqdm
+    from sim.ray_tasks import ray_results
     for name, v in (("--maps", maps), ("--missions", missions), ("--workers", workers), ("--offices", offices)):
         if v < 1:
             raise BehavenavError(f"{name} must be >= 1, got {v}")
@@ -164,7 +136,7 @@ def evaluate(maps: int = 10, missions: int = 5, seed: int = 0, offices: int = OF
                dynamic_ncols=True)
     try:
         if ray_address is not None:
-            it = _ray_results(tasks, workers, ray_address)
+            it = ray_results(_building_task, [(t,) for t in tasks], workers, ray_address)
         elif workers == 1:
             it = (_building_task(t) for t in tasks)
         else:
@@ -234,10 +206,6 @@ def run(args: argparse.Namespace) -> int:
                       args.png_dir, replan=not args.no_replan, progress=not args.quiet, split=args.split)
     print(format_report(report))
     if args.json:
-        path = Path(args.json)
-        try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_text(json.dumps(report, indent=1) + "\n")
-        except OSError as exc:
-            raise BehavenavError(f"cannot write --json {path}: {exc.strerror or exc}") from None
+        from agent.reports import write_json_report
+        write_json_report(args.json, report)
     return 0

@@ -569,31 +569,8 @@ def _make_shard_star(args):
 def _run_ray(params, todo: list[ShardTask], workers: int, address: str):
     """Yield (meta, bytes) per shard from Ray tasks.  The driver writes the files, so the cluster needs
     no shared file system; its nodes need behavenav importable (installed, or PYTHONPATH)."""
-    try:
-        import ray
-    except ImportError:
-        raise BehavenavError("--ray needs Ray: pip install ray") from None
-    repo = os.pathsep.join(filter(None, [str(Path(__file__).resolve().parents[1]), os.environ.get("PYTHONPATH")]))
-    local = address == "local"
-    started = not ray.is_initialized()
-    if started:
-        try:
-            ray.init(address=None if local else address, num_cpus=workers if local else None,
-                     include_dashboard=False, log_to_driver=False,
-                     runtime_env={"env_vars": {"PYTHONPATH": repo}} if local else None)
-        except Exception as exc:          # Ray raises ConnectionError, ValueError, RuntimeError ...
-            raise BehavenavError(f"cannot start/connect Ray at {address!r}: {exc}".splitlines()[0]) from None
-    remote = ray.remote(num_cpus=1, max_retries=2)(make_shard)
-    pending = [remote.remote(params, t) for t in todo]
-    try:
-        while pending:
-            ready, pending = ray.wait(pending, num_returns=1)
-            yield ray.get(ready[0])
-    finally:
-        for ref in pending:
-            ray.cancel(ref, force=True)
-        if started:
-            ray.shutdown()
+    from sim.ray_tasks import ray_results
+    return ray_results(make_shard, [(params, t) for t in todo], workers, address, retries=2)
 
 
 def generate_dataset(cfg: DatagenConfig, out: str | Path, *, workers: int = 1, ray_address: str | None = None,
