@@ -186,7 +186,6 @@ class Executor:
         self.replan = replan
         self.budget = MISSION_STEP_BUDGET if max_steps is None else int(max_steps)
         self.steps = 0
-        self._behaviors: dict[str, object] = {}
 
     # ---------------------------------------------------------------- mission
     def run(self, plan: list[Triplet], start_place: str) -> MissionResult:
@@ -272,12 +271,9 @@ class Executor:
 
     # ---------------------------------------------------------------- one activation
     def _behavior(self, name: str):
+        """A fresh run of behavior ``name`` (nets are cached by agent.behaviors; the object is cheap)."""
         from agent.behaviors import load_behavior
-        if name not in self._behaviors:
-            self._behaviors[name] = load_behavior(name, self.weights)
-        b = self._behaviors[name]
-        b.reset()
-        return b
+        return load_behavior(name, self.weights)
 
     def _next_door(self, group: list[Triplet]) -> bool:
         """A one-triplet cf to a neighbouring door (at most SHORT_HOP_M away on the map) that is entered

@@ -248,7 +248,6 @@ class Explorer:
         self.activations = 0
         self.tries: Counter = Counter()
         self.impossible: set[tuple[str, str]] = set()
-        self._behaviors: dict[str, object] = {}
         self._names = 0
 
     # ---------------------------------------------------------------- budget
@@ -263,12 +262,9 @@ class Explorer:
 
     # ---------------------------------------------------------------- motion
     def _behavior(self, name: str):
+        """A fresh run of behavior ``name`` (nets are cached by agent.behaviors; the object is cheap)."""
         from agent.behaviors import load_behavior
-        if name not in self._behaviors:
-            self._behaviors[name] = load_behavior(name, self.weights)
-        b = self._behaviors[name]
-        b.reset()
-        return b
+        return load_behavior(name, self.weights)
 
     def _turn_round(self) -> None:
         """The scripted turn on the spot by half a circle (own commanded rotation only)."""

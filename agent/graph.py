@@ -142,15 +142,9 @@ def check_graph(graph: nx.DiGraph, *, source: str = "<graph>") -> None:
 
 def load_graph(path: str | Path) -> nx.DiGraph:
     """Load a graph file: node-link JSON (``.json``) or triplet text (anything else)."""
+    from agent.files import read_text_file
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise BehavenavError(f"graph file {path} does not exist") from None
-    except IsADirectoryError:
-        raise BehavenavError(f"graph file {path} is a directory, expected a .json or triplet text file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise BehavenavError(f"cannot read graph file {path}: {exc}") from None
+    text = read_text_file(path, "graph file", "a .json or triplet text file")
     stripped = text.lstrip()
     if path.suffix.lower() == ".json" or stripped.startswith("{"):
         try:

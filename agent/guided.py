@@ -329,14 +329,8 @@ def guided_graph(text: str, source: str = "<tour>") -> tuple[nx.DiGraph, list[st
 
 def load_tour(path: str | Path) -> tuple[nx.DiGraph, list[str]]:
     """:func:`guided_graph` of a tour file."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise BehavenavError(f"tour file {path} does not exist") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise BehavenavError(f"cannot read tour file {path}: {exc}") from None
-    return guided_graph(text, source=str(path))
+    from agent.files import read_text_file
+    return guided_graph(read_text_file(path, "tour file", "a tour text file"), source=str(path))
 
 
 # ------------------------------------------------------------------------------------------ writing tours

@@ -139,14 +139,8 @@ def _header(t: Transcript, key: str, value: str, lineno: int) -> None:
 
 
 def load_transcript(path: str | Path) -> Transcript:
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise BehavenavError(f"transcript {path} does not exist") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise BehavenavError(f"cannot read transcript {path}: {exc}") from None
-    return parse_transcript(text, str(path))
+    from agent.files import read_text_file
+    return parse_transcript(read_text_file(path, "transcript", "a transcript text file"), str(path))
 
 
 # ------------------------------------------------------------------------------------------------
