@@ -20,7 +20,14 @@ Behaviors do not know when to stop; perception does (paper §III-C), smoothed ov
   if the picture hangs past its door, 1.8 m if before it (io episodes start 0.5-2 m before the door).
   A junction arrival is marked by its own picture: on the right-hand wall before the junction when the
   corridor goes on (same rule, 2.5 m on), else on the wall ahead (CF_AHEAD_M after it is first seen
-  steadily).  A hall mouth ends on ``pd`` "hall";
+  steadily).  A hall mouth ends on ``pd`` "hall".  The map's length of the run (graph node x/y, see
+  :func:`corridor_metres`) and own odometry are a prior, not the switch: a picture trigger that would
+  stop more than CF_EARLY_M before the expected place is ignored (a neighbour's view of the picture, a
+  false recognition); a target "lost" in mid-image is a recognition drop-out, not the picture leaving
+  the view; a door nearer than the camera can show its picture (CF_SHORT_M) and a run that recognised
+  nothing by CF_OVERSHOOT_M past the expected place end by odometry.  Where the run starts is known
+  only roughly: past its first place by what the behavior before it typically leaves (CF_START_AHEAD_M;
+  unknown after a re-plan, then there is no prior);
 * ``io``/``oio``: ``pd`` office steadily once the commanded turn towards the door is done (oio: after
   having been in the corridor), plus a little more travel so that the whole body is through the door;
 * ``ch``/``cc``: the commanded turn is done (integrated omega within a tolerance of the intended
@@ -69,6 +76,16 @@ CF_EDGE_AFTER_M = 0.7               # metres on after the target's picture reach
 CF_PAST_DOOR_M, CF_BEFORE_DOOR_M = 0.05, 1.8   # the same for an office picture past / before its door
 CF_JUNCTION_EXTRA_M = 1.8           # ... and this much more for a junction arrival (its node lies past its picture)
 CF_LOST_AFTER_M = 0.8               # metres on after a steadily seen target left the view without reaching the side
+LOST_OUTER = 0.3                    # ... "left the view" only if last seen in this outer fraction of the image width
+# the map's lengths (graph node x/y: the behavioral graph's metric hint, see corridor_metres) as a prior
+# where the robot stands past a cf run's first place when the behavior before it ended there (medians of
+# 160 runs on validation buildings: oo settles past its door, chs stops short of the mouth, cc past the corner)
+CF_START_AHEAD_M = {"ool": 1.4, "oor": 1.4, "chs": -0.8, "chl": 0.15, "chr": 0.15,
+                    "ccl": 0.55, "ccr": 0.55, "ccc": -1.0}
+CF_DOOR_BEFORE_M = 1.0              # an entrance run should end this far before the door (where io starts best)
+CF_SHORT_M = 2.5                    # target door nearer than this at the start: its picture is beside/behind the robot
+CF_EARLY_M = 1.0                    # a picture trigger that would stop this much before the expected place is wrong
+CF_OVERSHOOT_M = 0.2                # nothing recognised this far past the expected place: stop there anyway
 LOST_FRAMES = 3                     # a steadily seen target gone for this many frames: it left the view
 OO_AFTER_M, IO_AFTER_M, TURN_AFTER_M = 1.0, 0.9, 1.0
 OIO_CORRIDOR_M = 0.6                # oio: metres driven while pd says corridor before the far office counts
@@ -158,6 +175,19 @@ def marks(graph: nx.DiGraph, node: str) -> set[str]:
     return set(a.get("doors", [])) if a.get("kind") == "point" else {node}
 
 
+def corridor_metres(graph: nx.DiGraph, group: list[Triplet]) -> float | None:
+    """Length of a cf run on the map: the sum of its places' distances (graph node x/y), or None when
+    the graph has no positions.  The behavioral graph's only metric hint; a graph learned by exploring
+    would carry what odometry measured along each cf edge."""
+    total = 0.0
+    for u, _, v in group:
+        a, b = graph.nodes[u], graph.nodes[v]
+        if "x" not in a or "x" not in b:
+            return None
+        total += math.hypot(a["x"] - b["x"], a["y"] - b["y"])
+    return total
+
+
 def group_activations(plan: list[Triplet]) -> list[list[Triplet]]:
     """Runs of consecutive ``cf`` triplets are one activation; every other triplet is its own."""
     out: list[list[Triplet]] = []
@@ -196,6 +226,7 @@ class Executor:
             res.success = True
             return res
         todo, index, hurried = group_activations(plan), 0, False
+        after: str | None = None          # the behavior that ended where this activation starts
         while todo:
             group = todo.pop(0)
             behavior = group[0][1]
@@ -204,8 +235,11 @@ class Executor:
                 # the door beside the robot's own: the oo before stopped at it (see _next_door)
                 out, hurried = _Outcome(True, "next door: already there", 0), False
             else:
-                hurried = FAMILY_OF[behavior] == "oo" and bool(todo) and self._next_door(todo[0])
-                out = self._activation(group, hurry=hurried)
+                # oo hands over early when the next door is its own entrance's (io next) or the one beside it
+                hurried = FAMILY_OF[behavior] == "oo" and bool(todo) and (
+                    FAMILY_OF[todo[0][0][1]] == "io" or self._next_door(todo[0]))
+                out = self._activation(group, hurry=hurried, after=after)
+            after = behavior if out.ok else None
             self.steps += out.steps
             end = ActivationEvent("end", index, behavior, list(group), steps=out.steps, ended_by=out.ended_by,
                                   ok=out.ok, detail=f"{out.recoveries} un-sticking manoeuvres" if out.recoveries else "")
@@ -228,6 +262,7 @@ class Executor:
                         res.success = True
                         break
                     todo = group_activations(new)
+                    after = None              # re-localised: where exactly along the corridor is not known
                     continue
             res.failure = f"{out.ended_by} in {behavior}"
             res.believed_place = out.relocalised[0] if out.relocalised else None
@@ -286,12 +321,12 @@ class Executor:
         into_office = any(self.graph.nodes[w].get("kind") == "office" for w in self.graph.successors(v))
         return into_office and "x" in a and "x" in b and math.hypot(a["x"] - b["x"], a["y"] - b["y"]) <= SHORT_HOP_M
 
-    def _activation(self, group: list[Triplet], hurry: bool = False) -> _Outcome:
+    def _activation(self, group: list[Triplet], hurry: bool = False, after: str | None = None) -> _Outcome:
         behavior = group[0][1]
         fam = FAMILY_OF[behavior]
         beh = self._behavior(behavior)
         limit = STEP_LIMIT[fam] * (len(group) if fam == "cf" else 1)
-        stop = _StopRule(self, group, hurry)
+        stop = _StopRule(self, group, hurry, after)
         odo = Odometry()
         still = bumps = recoveries = 0
         prev: np.ndarray | None = None
@@ -343,7 +378,7 @@ class Executor:
 class _StopRule:
     """When an activation is done, from smoothed percepts and own odometry (see the module docstring)."""
 
-    def __init__(self, ex: Executor, group: list[Triplet], hurry: bool = False) -> None:
+    def __init__(self, ex: Executor, group: list[Triplet], hurry: bool = False, after: str | None = None) -> None:
         g = ex.graph
         self.hurry = hurry
         self.behavior = group[0][1]
@@ -378,6 +413,15 @@ class _StopRule:
         self.left_office = False
         self.streak: float | None = None
         self.omegas: deque[float] = deque(maxlen=3)
+        self.last_column: int | None = None
+        # the map's prior for a cf run: metres of own odometry to where it should end (None: unknown)
+        self.aim: float | None = None
+        self.short = False
+        metres = corridor_metres(g, group) if self.fam == "cf" and self.kind != "hall" else None
+        if metres is not None and after in CF_START_AHEAD_M:
+            ahead = metres - CF_START_AHEAD_M[after]
+            self.short = self.kind == "point" and ahead <= CF_SHORT_M
+            self.aim = max(0.0, ahead - (CF_DOOR_BEFORE_M if self.kind == "point" else 0.0))
 
     def _steady(self, place_type: str) -> bool:
         return sum(t == place_type for t in self.types) >= PD_NEED
@@ -451,8 +495,17 @@ class _StopRule:
             if self._steady("hall") or sum(t == "hall" for t in list(self.types)[-3:]) >= 3:
                 return True, "pd hall"
             return None
+        if self.aim is not None:
+            # the map's prior: a door nearer than the camera can show its picture, or nothing recognised
+            # well past where the run should end (a missed picture): stop by odometry
+            if self.short and self.trigger is None and odo.distance >= self.aim:
+                return True, "odometry: the door is near (its picture out of view)"
+            if odo.distance >= self.aim + CF_OVERSHOOT_M and (self.trigger is None or self.trigger[0] > odo.distance):
+                return True, "odometry: past the expected place, picture not recognised"
         hit = seen.landmark in self.targets
         self.hits.append(hit)
+        if hit:
+            self.last_column = seen.column
         steady = sum(self.hits) >= LM_NEED
         if steady and not self.seen_target:
             self.seen_target, self.first_at = True, odo.distance
@@ -465,10 +518,24 @@ class _StopRule:
         if self.trigger is None:
             at_edge = seen.column is not None and (seen.column < EDGE_COLUMNS or seen.column >= self.cols - EDGE_COLUMNS)
             if hit and at_edge and steady:
-                self.trigger = (odo.distance + self._edge_after(seen.landmark), f"landmark {seen.landmark} at the image side")
+                self._propose(odo.distance + self._edge_after(seen.landmark), f"landmark {seen.landmark} at the image side")
             self.lost = 0 if hit else self.lost + 1
             if self.trigger is None and self.lost >= LOST_FRAMES:
-                self.trigger = (odo.distance + CF_LOST_AFTER_M, "landmark left the view")
+                outer = self.last_column is not None and min(self.last_column, self.cols - 1 - self.last_column) < LOST_OUTER * self.cols
+                if outer:
+                    self._propose(odo.distance + CF_LOST_AFTER_M, "landmark left the view")
+                else:                          # a recognition drop-out in mid-image: not gone, wait for it
+                    self.seen_target, self.lost = False, 0
+                    self.hits.clear()
         if self.trigger is not None and odo.distance >= self.trigger[0]:
             return True, self.trigger[1]
         return None
+
+    def _propose(self, at: float, why: str) -> None:
+        """Stop at odometry ``at`` for reason ``why`` unless the map says that is far too early (a
+        picture of the target seen from a neighbouring door, or a false recognition)."""
+        if self.aim is not None and at < self.aim - CF_EARLY_M:
+            self.seen_target, self.lost = False, 0
+            self.hits.clear()
+            return
+        self.trigger = (at, why)

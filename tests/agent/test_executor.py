@@ -136,3 +136,73 @@ def test_entrances_are_marked_by_the_pictures_of_their_doors(small):
     assert marks(graph, ent) == set(graph.nodes[ent]["doors"])
     o = plan.offices[0].id
     assert marks(graph, o) == {o}
+
+
+# ------------------------------------------------------------------ cf stop rules on a toy corridor
+def _toy_rule(door_x: float, after: str | None):
+    """A cf run from corridor place A (x=0) to the entrance of office O2 at ``door_x`` on a bare graph."""
+    import types
+
+    import networkx as nx
+
+    from agent.executor import _StopRule
+    g = nx.DiGraph()
+    g.add_node("A", kind="point", x=0.0, y=0.0, heading=0.0, direction="r")
+    g.add_node("E2", kind="point", x=door_x, y=0.0, heading=0.0, direction="r", doors=["O2"])
+    g.add_node("O2", kind="office")
+    g.add_edge("A", "E2", behavior="cf")
+    g.add_edge("E2", "O2", behavior="iol")
+    ex = types.SimpleNamespace(graph=g, senses=types.SimpleNamespace(cols=10), picture_sides={})
+    return _StopRule(ex, [("A", "cf", "E2")], after=after)
+
+
+def _drive(rule, percepts, step_m: float = 0.05):
+    """Feed percepts (a function of the travelled metres) until the rule stops; (metres, why) or None."""
+    from agent.executor import Odometry
+    odo = Odometry()
+    for _ in range(2000):
+        verdict = rule.update(percepts(odo.distance), odo)
+        if verdict is not None:
+            return odo.distance, verdict[1]
+        odo.add(step_m / 0.1, 0.0, 0.0)
+    return None
+
+
+def _nothing(d):
+    from agent.executor import Percept
+    return Percept("corridor", None, 0.0, None)
+
+
+def test_cf_that_never_recognises_its_picture_stops_by_the_maps_length():
+    from agent.executor import CF_DOOR_BEFORE_M, CF_OVERSHOOT_M, CF_START_AHEAD_M
+    at, why = _drive(_toy_rule(10.0, "ool"), _nothing)
+    assert why.startswith("odometry: past the expected place")
+    assert at == pytest.approx(10.0 - CF_START_AHEAD_M["ool"] - CF_DOOR_BEFORE_M + CF_OVERSHOOT_M, abs=0.06)
+    assert _drive(_toy_rule(10.0, None), _nothing) is None      # no prior (e.g. after a re-plan): no such stop
+
+
+def test_cf_to_a_door_too_near_to_see_its_picture_stops_by_odometry():
+    at, why = _drive(_toy_rule(3.0, "oor"), _nothing)
+    assert why.startswith("odometry: the door is near") and at == pytest.approx(3.0 - 1.4 - 1.0, abs=0.06)
+
+
+def test_a_picture_trigger_far_before_the_expected_place_is_ignored():
+    from agent.executor import Percept
+
+    def seen(d):   # the target's picture at the image side twice: 2-3 m (a neighbour's view) and 7-8 m
+        return Percept("corridor", "O2", 9.0, 0) if 2.0 <= d < 3.0 or 7.0 <= d < 8.0 else _nothing(d)
+    at, why = _drive(_toy_rule(10.0, "ool"), seen)
+    assert why == "landmark O2 at the image side" and at > 7.0
+
+
+def test_a_recognition_drop_out_in_mid_image_is_not_the_picture_leaving_the_view():
+    from agent.executor import Percept
+
+    def mid(d):    # recognised in the middle of the image, then lost: not "left the view"
+        return Percept("corridor", "O2", 9.0, 5) if 1.0 <= d < 1.5 else _nothing(d)
+
+    def side(d):   # last seen near the image side, then lost: it left the view
+        return Percept("corridor", "O2", 9.0, 7) if 1.0 <= d < 1.5 else _nothing(d)
+    assert _drive(_toy_rule(10.0, None), mid) is None
+    at, why = _drive(_toy_rule(10.0, None), side)
+    assert why == "landmark left the view" and 1.5 < at < 2.6
