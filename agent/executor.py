@@ -79,9 +79,9 @@ CF_LOST_AFTER_M = 0.8               # metres on after a steadily seen target lef
 LOST_OUTER = 0.3                    # ... "left the view" only if last seen in this outer fraction of the image width
 # the map's lengths (graph node x/y: the behavioral graph's metric hint, see corridor_metres) as a prior
 # where the robot stands past a cf run's first place when the behavior before it ended there (medians of
-# 160 runs on validation buildings: oo settles past its door, chs stops short of the mouth, cc past the corner)
-CF_START_AHEAD_M = {"ool": 1.4, "oor": 1.4, "chs": -0.8, "chl": 0.15, "chr": 0.15,
-                    "ccl": 0.55, "ccr": 0.55, "ccc": -1.0}
+# 160 runs on validation buildings: oo settles past its door, chs stops short of the mouth, cc past the
+# corner); ccc ends anywhere from 2.5 m before its place to past it, so after ccc there is no prior
+CF_START_AHEAD_M = {"ool": 1.4, "oor": 1.4, "chs": -0.8, "chl": 0.15, "chr": 0.15, "ccl": 0.55, "ccr": 0.55}
 CF_DOOR_BEFORE_M = 1.0              # an entrance run should end this far before the door (where io starts best)
 CF_SHORT_M = 2.5                    # target door nearer than this at the start: its picture is beside/behind the robot
 CF_EARLY_M = 1.0                    # a picture trigger that would stop this much before the expected place is wrong
