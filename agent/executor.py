@@ -33,7 +33,9 @@ Behaviors do not know when to stop; perception does (paper §III-C), smoothed ov
 * ``ch``/``cc``: the commanded turn is done (integrated omega within a tolerance of the intended
   turn) and the robot is out in the exit corridor (``pd`` corridor, enough travel).
 
-Trouble: every activation has a step limit; when the robot is stuck (the image stands still, or the
+Trouble: an oo can leave its office the wrong way (1-2% of runs); then the cf after it sees, within
+WRONG_WAY_M, pictures of places that lie behind its start (:func:`behind_pictures`), turns round on the
+spot and starts the run afresh.  Every activation has a step limit; when the robot is stuck (the image stands still, or the
 bumper keeps hitting) it backs off and turns on the spot, at most MAX_RECOVERIES times, before the
 activation fails with "no progress".  A picture of a place that the run cannot be near, seen steadily,
 makes the executor re-localise at that place when an activation fails and, with ``replan``, plan again
@@ -86,6 +88,10 @@ CF_DOOR_BEFORE_M = 1.0              # an entrance run should end this far before
 CF_SHORT_M = 2.5                    # target door nearer than this at the start: its picture is beside/behind the robot
 CF_EARLY_M = 1.0                    # a picture trigger that would stop this much before the expected place is wrong
 CF_OVERSHOOT_M = 0.2                # nothing recognised this far past the expected place: stop there anyway
+WRONG_WAY_M = 4.0                   # within this much cf travel after oo, pictures of doors behind the start ...
+BEHIND_M = 2.5                      # ... (more than this behind it along the corridor) seen steadily: oo turned the wrong way
+BEHIND_LATERAL_M = 1.5             # ... and within this of its line (a corridor is 2 m wide)
+TURN_AROUND_OMEGA = 1.2             # rad/s on the spot, for pi of integrated yaw
 LOST_FRAMES = 3                     # a steadily seen target gone for this many frames: it left the view
 OO_AFTER_M, IO_AFTER_M, TURN_AFTER_M = 1.0, 0.9, 1.0
 OIO_CORRIDOR_M = 0.6                # oio: metres driven while pd says corridor before the far office counts
@@ -188,6 +194,24 @@ def corridor_metres(graph: nx.DiGraph, group: list[Triplet]) -> float | None:
     return total
 
 
+def behind_pictures(graph: nx.DiGraph, start: str) -> set[str]:
+    """Pictures of the places more than BEHIND_M behind corridor place ``start`` on its corridor's line
+    (doors on either wall, the junction or hall the corridor comes from): a robot that set off the right
+    way cannot see them."""
+    a = graph.nodes[start]
+    if a.get("heading") is None or "x" not in a:
+        return set()
+    hx, hy = math.cos(a["heading"]), math.sin(a["heading"])
+    out: set[str] = set()
+    for n, b in graph.nodes(data=True):
+        if b.get("kind") == "office" or "x" not in b:
+            continue
+        dx, dy = b["x"] - a["x"], b["y"] - a["y"]
+        if dx * hx + dy * hy < -BEHIND_M and abs(dy * hx - dx * hy) <= BEHIND_LATERAL_M:
+            out |= marks(graph, n)
+    return out - marks(graph, start)
+
+
 def group_activations(plan: list[Triplet]) -> list[list[Triplet]]:
     """Runs of consecutive ``cf`` triplets are one activation; every other triplet is its own."""
     out: list[list[Triplet]] = []
@@ -216,6 +240,7 @@ class Executor:
         self.replan = replan
         self.budget = MISSION_STEP_BUDGET if max_steps is None else int(max_steps)
         self.steps = 0
+        self._index = 0
 
     # ---------------------------------------------------------------- mission
     def run(self, plan: list[Triplet], start_place: str) -> MissionResult:
@@ -231,6 +256,7 @@ class Executor:
             group = todo.pop(0)
             behavior = group[0][1]
             self.on_event(ActivationEvent("start", index, behavior, list(group)))
+            self._index = index
             if hurried and behavior == "cf":
                 # the door beside the robot's own: the oo before stopped at it (see _next_door)
                 out, hurried = _Outcome(True, "next door: already there", 0), False
@@ -341,6 +367,13 @@ class Executor:
                 return _Outcome(False, "mission step budget spent", odo.steps)
             seen = self.senses.look(obs)
             verdict = stop.update(seen, odo)
+            if stop.wrong_way:
+                self._turn_around(odo, group[0][0])
+                stop.turned_around(odo, after)
+                beh.reset()
+                prev = None
+                obs = self.body.observe()
+                continue
             if verdict is not None:
                 ok, why = verdict
                 return _Outcome(ok, why, odo.steps, relocalised=None if ok else self._where(stop),
@@ -364,6 +397,16 @@ class Executor:
                 still = bumps = 0
                 prev = None
                 obs = self.body.observe()
+
+    def _turn_around(self, odo: Odometry, place: str) -> None:
+        """Half a turn on the spot (integrated yaw), after the oo before this cf turned the wrong way."""
+        self.on_event(ActivationEvent("relocalised", self._index, place=place,
+                                      detail="facing the wrong way (pictures of doors behind it ahead); turning round"))
+        turned = 0.0
+        while turned < math.pi:
+            self.body.act(0.0, 0.0, TURN_AROUND_OMEGA)
+            odo.add(0.0, 0.0, TURN_AROUND_OMEGA)
+            turned += TURN_AROUND_OMEGA * CONTROL_DT
 
     def _unstick(self, odo: Odometry, k: int) -> None:
         """Stuck (the image stands still or the bumper keeps hitting): back off a little and turn on the
@@ -419,9 +462,28 @@ class _StopRule:
         self.short = False
         metres = corridor_metres(g, group) if self.fam == "cf" and self.kind != "hall" else None
         if metres is not None and after in CF_START_AHEAD_M:
-            ahead = metres - CF_START_AHEAD_M[after]
-            self.short = self.kind == "point" and ahead <= CF_SHORT_M
-            self.aim = max(0.0, ahead - (CF_DOOR_BEFORE_M if self.kind == "point" else 0.0))
+            self._set_prior(metres - CF_START_AHEAD_M[after])
+        self.metres = metres
+        # after oo: pictures of doors well behind the start; seen steadily ahead, the robot faces the wrong way
+        self.behind = behind_pictures(g, group[0][0]) - self.targets if self.fam == "cf" and after in ("ool", "oor") else set()
+        self.wrong_way = False
+
+    def _set_prior(self, ahead: float) -> None:
+        """``ahead``: metres from the robot to the run's last place along the corridor."""
+        self.short = self.kind == "point" and ahead <= CF_SHORT_M
+        self.aim = max(0.0, ahead - (CF_DOOR_BEFORE_M if self.kind == "point" else 0.0))
+
+    def turned_around(self, odo: "Odometry", after: str) -> None:
+        """The robot turned round after ``odo.distance`` metres the wrong way: it now stands that much
+        plus the oo's usual overshoot before the run's first place; start the run afresh from there."""
+        self.behind, self.wrong_way = set(), False
+        self.hits.clear()
+        self.recent.clear()
+        self.seen_target, self.trigger, self.lost = False, None, 0
+        if self.metres is not None and after in CF_START_AHEAD_M:
+            self._set_prior(self.metres + CF_START_AHEAD_M[after] + 2 * odo.distance)
+        else:
+            self.aim = None
 
     def _steady(self, place_type: str) -> bool:
         return sum(t == place_type for t in self.types) >= PD_NEED
@@ -502,6 +564,10 @@ class _StopRule:
                 return True, "odometry: the door is near (its picture out of view)"
             if odo.distance >= self.aim + CF_OVERSHOOT_M and (self.trigger is None or self.trigger[0] > odo.distance):
                 return True, "odometry: past the expected place, picture not recognised"
+        if self.behind and odo.distance <= WRONG_WAY_M and seen.landmark in self.behind:
+            if sum(p in self.behind for p in self.recent) >= UNEXPECTED_NEED - 1:
+                self.wrong_way = True
+                return None
         hit = seen.landmark in self.targets
         self.hits.append(hit)
         if hit:

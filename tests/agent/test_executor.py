@@ -147,8 +147,9 @@ def _toy_rule(door_x: float, after: str | None):
 
     from agent.executor import _StopRule
     g = nx.DiGraph()
-    g.add_node("A", kind="point", x=0.0, y=0.0, heading=0.0, direction="r")
-    g.add_node("E2", kind="point", x=door_x, y=0.0, heading=0.0, direction="r", doors=["O2"])
+    g.add_node("E0", kind="point", x=-4.0, y=0.0, heading=0.0, direction="r", doors=["O0"], corridor="C1")
+    g.add_node("A", kind="point", x=0.0, y=0.0, heading=0.0, direction="r", corridor="C1")
+    g.add_node("E2", kind="point", x=door_x, y=0.0, heading=0.0, direction="r", doors=["O2"], corridor="C1")
     g.add_node("O2", kind="office")
     g.add_edge("A", "E2", behavior="cf")
     g.add_edge("E2", "O2", behavior="iol")
@@ -206,3 +207,18 @@ def test_a_recognition_drop_out_in_mid_image_is_not_the_picture_leaving_the_view
     assert _drive(_toy_rule(10.0, None), mid) is None
     at, why = _drive(_toy_rule(10.0, None), side)
     assert why == "landmark left the view" and 1.5 < at < 2.6
+
+
+def test_pictures_of_doors_behind_the_start_seen_ahead_after_oo_mean_the_robot_faces_the_wrong_way():
+    from agent.executor import Odometry, Percept
+    rule = _toy_rule(10.0, "ool")
+    assert rule.behind == {"O0"}
+    odo = Odometry()
+    for _ in range(6):
+        rule.update(Percept("corridor", "O0", 9.0, 5), odo)
+        odo.add(0.5, 0.0, 0.0)
+    assert rule.wrong_way
+    rule.turned_around(odo, "ool")             # half a turn: now 1.4 m + twice the 0.3 m driven before A
+    assert not rule.wrong_way and not rule.behind
+    assert rule.aim == pytest.approx(10.0 + 1.4 + 2 * 0.3 - 1.0)
+    assert not _toy_rule(10.0, "chl").behind   # only an oo can have left the wrong way
