@@ -318,7 +318,7 @@ DAGGER_OFF_ROUTE = 1.0      # m from the expert's route: its labels are not trus
 
 def dagger(family: str, weights: str | Path, out: str | Path, episodes: int, seed: int = 100,
            beta: float = 0.2, maps: int = 50, offices: int = 16, shard_episodes: int = 8,
-           progress: bool = True) -> dict:
+           progress: bool = True, hard_edges: float = 1.0) -> dict:
     """One DAgger round: record ``episodes`` runs per behavior of ``family`` on TRAIN buildings in which
     the learned behavior (``weights``) drives (the expert's command instead with probability ``beta`` per
     step) and every visited frame is labelled with the expert's command at that pose (a fresh
@@ -370,7 +370,7 @@ def dagger(family: str, weights: str | Path, out: str | Path, episodes: int, see
                     try:
                         with warnings.catch_warnings():
                             warnings.simplefilter("ignore")
-                            ep = sample_episode(plan, b, es, graph)
+                            ep = sample_episode(plan, b, es, graph, hard_edges=hard_edges)
                             demo = demonstrate(plan, ep, graph, time_limit=30.0)
                     except BehavenavError:
                         continue
@@ -411,6 +411,7 @@ def dagger(family: str, weights: str | Path, out: str | Path, episodes: int, see
     bar.close()
     manifest = {"format": datagen.FORMAT, "version": datagen.FORMAT_VERSION, "kind": "dagger",
                 "family": family, "weights": str(weights), "seed": seed, "beta": beta, "episodes": episodes,
+                "hard_edges": hard_edges,
                 "frames": sum(s["frames"] for s in shards), "shards": shards,
                 "seconds": round(time.perf_counter() - t0, 1)}
     (out / "manifest.json").write_text(json.dumps(manifest, indent=1) + "\n")
@@ -435,10 +436,12 @@ def main(argv: list[str] | None = None) -> int:
     d.add_argument("--maps", type=int, default=50, help="training buildings to draw from (default 50)")
     d.add_argument("--shard-episodes", type=int, default=8,
                    help="episodes per shard; each shard is one building (fewer: more buildings; default 8)")
+    d.add_argument("--hard-edges", type=float, default=1.0, metavar="W",
+                   help="iol/ior: weight of edges by a facing or neighbouring door (see sim.episodes; default 1)")
     a = ap.parse_args(argv)
     try:
         print(json.dumps(dagger(a.family, a.weights, a.out, a.episodes, a.seed, a.beta, a.maps, a.offices,
-                                a.shard_episodes)))
+                                a.shard_episodes, hard_edges=a.hard_edges)))
     except BehavenavError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

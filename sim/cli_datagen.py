@@ -44,6 +44,9 @@ def register(subparsers) -> argparse.ArgumentParser:
                    help="chance per step of a perturbed recovery view (default 0.2; 0: none)")
     p.add_argument("--jitter-deg", type=float, default=5.0, metavar="DEG",
                    help="heading of the two jitter views per frame (default 5, the paper's; 0: none)")
+    p.add_argument("--hard-edges", type=float, default=1.0, metavar="W",
+                   help="iol/ior: draw edges whose door has a facing door or a neighbour within 2.5 m "
+                        "W times as often per such cause (default 1: every edge alike)")
     p.add_argument("--overwrite", action="store_true", help="replace a dataset of other parameters in DIR")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--show", metavar="DIR", help="print DIR's summary and write DIR/contact_sheet.png")
@@ -91,7 +94,8 @@ def run(args: argparse.Namespace) -> int:
     cfg = DatagenConfig(behaviors=_behaviors(args.behavior), episodes=args.episodes, seed=args.seed,
                         split=args.split, maps=args.maps, offices=args.offices,
                         shard_episodes=args.shard_episodes, rgb=not args.no_rgb,
-                        recovery_rate=args.recovery_rate, jitter_deg=args.jitter_deg).check()
+                        recovery_rate=args.recovery_rate, jitter_deg=args.jitter_deg,
+                        hard_edges=args.hard_edges).check()
     if args.workers < 1:
         raise BehavenavError(f"--workers must be a whole number >= 1, got {args.workers}")
     if args.ray is not None and not args.ray.strip():

@@ -78,6 +78,7 @@ class DatagenConfig:
     recovery_rate: float = 0.2
     recovery_offset: float = 0.4
     recovery_heading_deg: float = 25.0
+    hard_edges: float = 1.0            # io edges by a facing/neighbouring door weigh 1 + (W-1) x hardness
 
     def check(self) -> "DatagenConfig":
         """Raise BehavenavError (one clear line) for anything out of range."""
@@ -97,6 +98,8 @@ class DatagenConfig:
             raise BehavenavError(f"--seed must be a whole number >= 0, got {self.seed!r}")
         if self.split not in SPLITS:
             raise BehavenavError(f"unknown split {self.split!r}; accepted: {', '.join(SPLITS)}")
+        if not (math.isfinite(self.hard_edges) and self.hard_edges >= 1.0):
+            raise BehavenavError(f"--hard-edges must be a number >= 1, got {self.hard_edges!r}")
         if not 0.0 <= self.recovery_rate <= 1.0:
             raise BehavenavError(f"recovery rate must be between 0 and 1, got {self.recovery_rate}")
         for name in ("jitter_deg", "recovery_offset", "recovery_heading_deg", "landmark_min_pixels"):
@@ -109,6 +112,8 @@ class DatagenConfig:
         """JSON form, with the image geometry, which also decides the content."""
         d = asdict(self)
         d["behaviors"] = list(self.behaviors)
+        if self.hard_edges == 1.0:      # the default draws as before: datasets made before it keep their key
+            del d["hard_edges"]
         d.update(width=IMAGE_WIDTH, height=IMAGE_HEIGHT, fov_deg=FOV_DEG, control_dt=CONTROL_DT,
                  format_version=FORMAT_VERSION)
         return d
@@ -337,7 +342,8 @@ def make_shard(params: dict[str, Any], task: ShardTask) -> tuple[dict[str, Any],
             try:
                 with warnings.catch_warnings(record=True) as caught:
                     warnings.simplefilter("always", RuntimeWarning)
-                    ep = sample_episode(plan, task.behavior, _episode_seed(cfg, task.behavior, e, attempt), graph)
+                    ep = sample_episode(plan, task.behavior, _episode_seed(cfg, task.behavior, e, attempt), graph,
+                                        hard_edges=cfg.hard_edges)
                     demo = demonstrate(plan, ep, graph, time_limit=ROUTE_TIME_LIMIT)
                 unrepro += sum("not reproducible" in str(w.message) for w in caught)
             except BehavenavError:

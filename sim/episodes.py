@@ -151,14 +151,37 @@ def _sample_cf(plan, g, edge, rng):
     return start, _corridor_pose(c, direction, s_v)
 
 
+#: io starts: from IO_PAST m past the door node to IO_BEFORE m before it (along the travel direction),
+#: lateral +-IO_LATERAL m, heading +-IO_HEADING.  This is where the executor's cf really hands over (it
+#: stops when the door's picture reaches the image side): in 200 vision missions io started from 0.65 m
+#: past the door to more than 2.3 m before it, not just at the 0.5-2.0 m the first sampler covered.
+IO_PAST, IO_BEFORE = 0.5, 2.5
+IO_LATERAL, IO_HEADING = 0.4, math.radians(25)
+NEIGHBOUR_DOOR = 2.5   # m: another door this close along the same corridor makes an io edge "hard"
+FACING_DOOR = 0.6      # m: a door on the other side this close along the corridor faces the target's
+
+
 def _sample_io(plan, g, edge, rng):
     c, direction, s_u = _node_corridor(plan, g, edge[0])
     sign = _sign(direction)
     lo, hi = _s_range(c)
-    back = float(rng.uniform(0.5, 2.0))
-    s = max(lo, s_u - back) if sign > 0 else min(hi, s_u + back)
-    lat, dh = _jitter(rng)
+    back = float(rng.uniform(-IO_PAST, IO_BEFORE))
+    s = min(max(s_u - sign * back, lo), hi)
+    lat = float(rng.uniform(-IO_LATERAL, IO_LATERAL))
+    dh = float(rng.uniform(-IO_HEADING, IO_HEADING))
     return _corridor_pose(c, direction, s, lat, dh), _inside_pose(plan.office(edge[1]))
+
+
+def io_hardness(plan: FloorPlan, office_id: str) -> int:
+    """How many ways entering ``office_id`` from its corridor is easy to confuse: +1 if a door on the
+    other side faces its door (within FACING_DOOR along the corridor: the left/right subgoal alone
+    decides), +1 if another door lies within NEIGHBOUR_DOOR along the same corridor (the next door is
+    in view too).  0, 1 or 2."""
+    o = plan.office(office_id)
+    others = [p for p in plan.offices if p.door.corridor == o.door.corridor and p.id != o.id]
+    facing = [p for p in others if abs(p.door.s - o.door.s) <= FACING_DOOR and p.door.normal != o.door.normal]
+    near = [p for p in others if abs(p.door.s - o.door.s) <= NEIGHBOUR_DOOR and p not in facing]
+    return int(bool(facing)) + int(bool(near))
 
 
 def _sample_oio(plan, g, edge, rng):
@@ -188,8 +211,11 @@ def edges_of(graph: nx.DiGraph, behavior: str) -> list[tuple[str, str]]:
 
 
 def sample_episode(plan: FloorPlan, behavior: str, seed: int = 0, graph: nx.DiGraph | None = None,
-                   edge: tuple[str, str] | None = None) -> Episode:
+                   edge: tuple[str, str] | None = None, hard_edges: float = 1.0) -> Episode:
     """A random episode of ``behavior`` on ``plan`` (on ``edge`` if given, else on a random such edge).
+
+    Edges are drawn uniformly; with ``hard_edges`` W > 1 (training data only: datagen ``--hard-edges``,
+    DAgger) an ``iol``/``ior`` edge weighs ``1 + (W - 1) * io_hardness`` instead of 1.
 
     Same plan, behavior and seed: same episode.  ValueError for an unknown behavior (the message lists
     the vocabulary); BehavenavError when the plan has no edge of that behavior.
@@ -202,7 +228,13 @@ def sample_episode(plan: FloorPlan, behavior: str, seed: int = 0, graph: nx.DiGr
         if not edges:
             raise BehavenavError(f"this plan (seed {plan.seed}) has no {behavior!r} edge; "
                                  f"pick a plan with one or another behavior of: {' '.join(BEHAVIORS)}")
-        edge = edges[int(np.random.default_rng(key + [0]).integers(len(edges)))]
+        if hard_edges < 1:
+            raise BehavenavError(f"hard_edges must be >= 1, got {hard_edges}")
+        if hard_edges == 1 or FAMILY_OF[behavior] != "io":
+            edge = edges[int(np.random.default_rng(key + [0]).integers(len(edges)))]
+        else:   # training data: io edges next to a facing or neighbouring door weigh more
+            w = np.array([1.0 + (hard_edges - 1.0) * io_hardness(plan, v) for _, v in edges])
+            edge = edges[int(np.random.default_rng(key + [0]).choice(len(edges), p=w / w.sum()))]
     elif tuple(edge) not in edges:
         raise BehavenavError(f"edge {edge!r} is not a {behavior!r} edge of this plan")
     # poses from their own stream: the same edge and seed give the same episode, chosen or drawn

@@ -136,3 +136,50 @@ def test_missing_behavior_or_wrong_edge_is_a_clear_error(worlds):
     edge = edges_of(g, "oor")[0]
     with pytest.raises(BehavenavError, match="not a 'ool' edge"):
         success("ool", plan, (0.0, 0.0, 0.0), edge, g)
+
+
+def test_io_starts_cover_where_the_executor_hands_over(worlds):
+    """io starts from up to IO_PAST m past the entrance node to IO_BEFORE m before it, lateral and heading
+    jitter within bounds; the expert enters the office from the far ends of that range too."""
+    from sim.episodes import IO_BEFORE, IO_HEADING, IO_LATERAL, IO_PAST, _along, _node_corridor, _sign
+    befores = []
+    for plan, g in worlds:
+        for b in ("iol", "ior"):
+            for ep in sample_episodes(plan, b, 40, seed=7, graph=g):
+                c, direction, s_u = _node_corridor(plan, g, ep.edge[0])
+                s, lat = _along(c, ep.start[0], ep.start[1])
+                befores.append((s_u - s) * _sign(direction))
+                assert -IO_PAST - 1e-9 <= befores[-1] <= IO_BEFORE + 1e-9
+                assert abs(lat) <= IO_LATERAL + 1e-9
+                dh = (ep.start[2] - c.heading(direction) + math.pi) % (2 * math.pi) - math.pi
+                assert abs(dh) <= IO_HEADING + 1e-9
+    assert min(befores) < 0 < max(befores) and max(befores) > 2.0      # past the door and far before it
+    plan, g = worlds[0]
+    for k in range(200):                                                # the expert from past the door
+        ep = sample_episode(plan, ("iol", "ior")[k % 2], k, g)
+        c, direction, s_u = _node_corridor(plan, g, ep.edge[0])
+        if (s_u - _along(c, ep.start[0], ep.start[1])[0]) * _sign(direction) < -0.3:
+            assert demonstrate(plan, ep, g).success, ep
+            break
+    else:
+        pytest.fail("no io start past the door in 200 draws")
+
+
+def test_hard_edges_oversample_io_edges_by_facing_or_neighbouring_doors(worlds):
+    from sim.episodes import io_hardness
+    plan, g = worlds[0]
+    # default: edges drawn uniformly, exactly as before hard_edges existed
+    edges = edges_of(g, "ior")
+    for s in range(20):
+        want = edges[int(np.random.default_rng([s, BEHAVIORS.index("ior"), 0]).integers(len(edges)))]
+        assert sample_episode(plan, "ior", s, g).edge == want
+        assert sample_episode(plan, "ior", s, g, hard_edges=1.0).edge == want
+    # other families ignore it
+    assert sample_episode(plan, "cf", 3, g, hard_edges=3.0) == sample_episode(plan, "cf", 3, g)
+    hard = lambda eps: np.mean([io_hardness(plan, e.edge[1]) for e in eps])
+    plain = [sample_episode(plan, b, s, g) for b in ("iol", "ior") for s in range(150)]
+    heavy = [sample_episode(plan, b, s, g, hard_edges=3.0) for b in ("iol", "ior") for s in range(150)]
+    assert hard(heavy) > hard(plain) + 0.1
+    assert heavy == [sample_episode(plan, b, s, g, hard_edges=3.0) for b in ("iol", "ior") for s in range(150)]
+    with pytest.raises(BehavenavError, match="hard_edges"):
+        sample_episode(plan, "iol", 0, g, hard_edges=0.5)
