@@ -38,6 +38,8 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--json", default=None, metavar="PATH", help="write the report as JSON here")
     p.add_argument("--png-dir", default=None, metavar="DIR", help="write a map PNG of every failed mission here")
     p.add_argument("--no-replan", action="store_true", help="do not re-localise and re-plan (the paper's executor)")
+    p.add_argument("--no-map-prior", action="store_true",
+                   help="the executor ignores the graph's cf lengths and positions (perception and the behaviors alone)")
     p.add_argument("--split", choices=("eval", "val"), default="eval",
                    help="buildings: eval (reported) or val (for tuning run-time settings; default eval)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -69,7 +71,8 @@ def failure_cause(failure: str | None) -> str | None:
     return re.sub(r"\s+", " ", re.sub(r"\b(?:EO|O|C|J|H)\d+[a-z]?\b", "", failure)).replace(" ,", ",").strip()
 
 
-def run_building(job: dict, weights=None, png_dir: str | None = None, replan: bool = True) -> list[dict]:
+def run_building(job: dict, weights=None, png_dir: str | None = None, replan: bool = True,
+                 map_prior: bool = True) -> list[dict]:
     """All missions of one building in one World; one result dict per mission."""
     import torch
     from agent.ground_truth import behavioral_graph
@@ -90,6 +93,7 @@ def run_building(job: dict, weights=None, png_dir: str | None = None, replan: bo
             route = plan_route(graph, m["start"], m["goal"])
             t0 = time.perf_counter()
             r = run_mission(world, graph, route, start_place=m["start"], memory=memory, weights=weights, replan=replan,
+                            map_prior=map_prior,
                             start_pose=office_start_pose(plan, m["start"], m["pose_seed"]))
             secs = time.perf_counter() - t0
             rec = {"map": job["map"], "building": job["building"], **m, "success": r.success,
@@ -113,13 +117,13 @@ def run_building(job: dict, weights=None, png_dir: str | None = None, replan: bo
 
 
 def _building_task(args) -> list[dict]:
-    job, weights, png_dir, replan = args
-    return run_building(job, weights, png_dir, replan)
+    job, weights, png_dir, replan, map_prior = args
+    return run_building(job, weights, png_dir, replan, map_prior)
 
 
 def evaluate(maps: int = 10, missions: int = 5, seed: int = 0, offices: int = OFFICES, workers: int = 1,
              ray_address: str | None = None, weights=None, png_dir: str | None = None, replan: bool = True,
-             progress: bool = True, split: str = "eval") -> dict:
+             progress: bool = True, split: str = "eval", map_prior: bool = True) -> dict:
     """Run every mission; the report dict (see :func:`summarise`)."""
     from tqdm import tqdm
     from sim.ray_tasks import ray_results
@@ -130,7 +134,7 @@ def evaluate(maps: int = 10, missions: int = 5, seed: int = 0, offices: int = OF
         raise BehavenavError("--ray needs an address, or 'local'")
     t0 = time.perf_counter()
     jobs = mission_jobs(maps, missions, seed, offices, split)
-    tasks = [(j, weights, png_dir, replan) for j in jobs]
+    tasks = [(j, weights, png_dir, replan, map_prior) for j in jobs]
     results: list[dict] = []
     bar = tqdm(total=maps * missions, desc="eval missions", unit="mission", disable=not progress, file=sys.stderr,
                dynamic_ncols=True)
@@ -154,7 +158,7 @@ def evaluate(maps: int = 10, missions: int = 5, seed: int = 0, offices: int = OF
         bar.close()
     results.sort(key=lambda r: (r["map"], r["index"]))
     return summarise(results, seed=seed, maps=maps, offices=offices, seconds=time.perf_counter() - t0, replan=replan,
-                     split=split)
+                     split=split, map_prior=map_prior)
 
 
 def summarise(results: list[dict], **info) -> dict:
@@ -172,6 +176,9 @@ def summarise(results: list[dict], **info) -> dict:
             "mean_planned_activations": float(np.mean([r["planned_activations"] for r in results])) if n else 0.0,
             "mean_steps": float(np.mean([r["steps"] for r in results])) if n else 0.0,
             "replans": sum(r["replans"] for r in results),
+            # cf activations the map's length prior ended (odometry), of all cf activations
+            "cf_ended_by_odometry": sum(a[0] == "cf" and a[2].startswith("odometry") for r in results for a in r["ended"]),
+            "cf_activations": sum(a[0] == "cf" for r in results for a in r["ended"]),
             "failures": dict(sorted(failures.items(), key=lambda kv: -kv[1])),
             "steps_per_second": steps / secs if secs else None,
             "mean_mission_seconds": secs / max(1, n),
@@ -183,14 +190,16 @@ def summarise(results: list[dict], **info) -> dict:
 def format_report(r: dict) -> str:
     where = "validation" if r.get("split") == "val" else "evaluation"
     lines = [f"missions on {r['maps']} {where} buildings ({r['offices']} offices, held-out landmark designs), seed {r['seed']}"
-             + ("" if r.get("replan", True) else ", no re-planning"),
+             + ("" if r.get("replan", True) else ", no re-planning")
+             + ("" if r.get("map_prior", True) else ", no map prior"),
              "",
              f"{'':24}{'ours':>10}{'paper':>10}",
              f"{'success':24}{100 * r['success_rate']:>9.1f}%{PAPER['success']:>9.1f}%   ({r['success']}/{r['missions']})",
              f"{'activations / mission':24}{r['mean_activations']:>10.1f}{PAPER['mean_activations']:>10.1f}"
              f"   (planned {r['mean_planned_activations']:.1f})",
              f"{'steps / mission':24}{r['mean_steps']:>10.0f}{'-':>10}",
-             f"{'re-plans':24}{r['replans']:>10}{'-':>10}"]
+             f"{'re-plans':24}{r['replans']:>10}{'-':>10}",
+             f"{'cf ended by odometry':24}{r['cf_ended_by_odometry']:>10}{'-':>10}   (of {r['cf_activations']} cf activations)"]
     if r["failures"]:
         w = max(len(c) for c in r["failures"])
         lines += ["", f"{'failure cause':<{w}}  missions"]
@@ -203,7 +212,8 @@ def format_report(r: dict) -> str:
 
 def run(args: argparse.Namespace) -> int:
     report = evaluate(args.maps, args.missions, args.seed, args.offices, args.workers, args.ray, args.weights,
-                      args.png_dir, replan=not args.no_replan, progress=not args.quiet, split=args.split)
+                      args.png_dir, replan=not args.no_replan, progress=not args.quiet, split=args.split,
+                      map_prior=not args.no_map_prior)
     print(format_report(report))
     if args.json:
         from agent.reports import write_json_report

@@ -230,7 +230,8 @@ class Executor:
     def __init__(self, body: Body, graph: nx.DiGraph, memory: LandmarkMemory, *, weights=None,
                  pd: PlaceDetector | None = None, on_event: OnEvent | None = None,
                  should_stop: Callable[[], bool] | None = None, replan: bool = True,
-                 max_steps: int | None = None, picture_sides: dict[str, int] | None = None) -> None:
+                 max_steps: int | None = None, picture_sides: dict[str, int] | None = None,
+                 map_prior: bool = True) -> None:
         self.body, self.graph, self.memory = body, graph, memory
         self.picture_sides = dict(picture_sides or {})
         self.weights = weights
@@ -238,6 +239,7 @@ class Executor:
         self.on_event = on_event or (lambda e: None)
         self.should_stop = should_stop or (lambda: False)
         self.replan = replan
+        self.map_prior = map_prior        # use the graph's lengths and positions (cf prior, wrong-way check, next door)
         self.budget = MISSION_STEP_BUDGET if max_steps is None else int(max_steps)
         self.steps = 0
         self._index = 0
@@ -340,7 +342,7 @@ class Executor:
         """A one-triplet cf to a neighbouring door (at most SHORT_HOP_M away on the map) that is entered
         next.  Right after leaving an office, oo would settle past that door; instead it hands over to
         the io as soon as the robot is out in the corridor, and the cf is skipped."""
-        if len(group) != 1 or group[0][1] != "cf":
+        if len(group) != 1 or group[0][1] != "cf" or not self.map_prior:
             return False
         u, _, v = group[0]
         a, b = self.graph.nodes[u], self.graph.nodes[v]
@@ -460,12 +462,13 @@ class _StopRule:
         # the map's prior for a cf run: metres of own odometry to where it should end (None: unknown)
         self.aim: float | None = None
         self.short = False
-        metres = corridor_metres(g, group) if self.fam == "cf" and self.kind != "hall" else None
+        metres = corridor_metres(g, group) if self.fam == "cf" and self.kind != "hall" and ex.map_prior else None
         if metres is not None and after in CF_START_AHEAD_M:
             self._set_prior(metres - CF_START_AHEAD_M[after])
         self.metres = metres
         # after oo: pictures of doors well behind the start; seen steadily ahead, the robot faces the wrong way
-        self.behind = behind_pictures(g, group[0][0]) - self.targets if self.fam == "cf" and after in ("ool", "oor") else set()
+        self.behind = (behind_pictures(g, group[0][0]) - self.targets
+                       if self.fam == "cf" and after in ("ool", "oor") and ex.map_prior else set())
         self.wrong_way = False
 
     def _set_prior(self, ahead: float) -> None:

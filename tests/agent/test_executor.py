@@ -139,7 +139,7 @@ def test_entrances_are_marked_by_the_pictures_of_their_doors(small):
 
 
 # ------------------------------------------------------------------ cf stop rules on a toy corridor
-def _toy_rule(door_x: float, after: str | None):
+def _toy_rule(door_x: float, after: str | None, map_prior: bool = True):
     """A cf run from corridor place A (x=0) to the entrance of office O2 at ``door_x`` on a bare graph."""
     import types
 
@@ -153,7 +153,7 @@ def _toy_rule(door_x: float, after: str | None):
     g.add_node("O2", kind="office")
     g.add_edge("A", "E2", behavior="cf")
     g.add_edge("E2", "O2", behavior="iol")
-    ex = types.SimpleNamespace(graph=g, senses=types.SimpleNamespace(cols=10), picture_sides={})
+    ex = types.SimpleNamespace(graph=g, senses=types.SimpleNamespace(cols=10), picture_sides={}, map_prior=map_prior)
     return _StopRule(ex, [("A", "cf", "E2")], after=after)
 
 
@@ -180,6 +180,7 @@ def test_cf_that_never_recognises_its_picture_stops_by_the_maps_length():
     assert why.startswith("odometry: past the expected place")
     assert at == pytest.approx(10.0 - CF_START_AHEAD_M["ool"] - CF_DOOR_BEFORE_M + CF_OVERSHOOT_M, abs=0.06)
     assert _drive(_toy_rule(10.0, None), _nothing) is None      # no prior (e.g. after a re-plan): no such stop
+    assert _drive(_toy_rule(10.0, "ool", map_prior=False), _nothing) is None   # perception alone
 
 
 def test_cf_to_a_door_too_near_to_see_its_picture_stops_by_odometry():
@@ -222,3 +223,4 @@ def test_pictures_of_doors_behind_the_start_seen_ahead_after_oo_mean_the_robot_f
     assert not rule.wrong_way and not rule.behind
     assert rule.aim == pytest.approx(10.0 + 1.4 + 2 * 0.3 - 1.0)
     assert not _toy_rule(10.0, "chl").behind   # only an oo can have left the wrong way
+    assert not _toy_rule(10.0, "ool", map_prior=False).behind
