@@ -344,10 +344,10 @@ class Executor:
         the io as soon as the robot is out in the corridor, and the cf is skipped."""
         if len(group) != 1 or group[0][1] != "cf" or not self.map_prior:
             return False
-        u, _, v = group[0]
-        a, b = self.graph.nodes[u], self.graph.nodes[v]
+        v = group[0][2]
         into_office = any(self.graph.nodes[w].get("kind") == "office" for w in self.graph.successors(v))
-        return into_office and "x" in a and "x" in b and math.hypot(a["x"] - b["x"], a["y"] - b["y"]) <= SHORT_HOP_M
+        metres = corridor_metres(self.graph, group)
+        return into_office and metres is not None and metres <= SHORT_HOP_M
 
     def _activation(self, group: list[Triplet], hurry: bool = False, after: str | None = None) -> _Outcome:
         behavior = group[0][1]
@@ -479,10 +479,9 @@ class _StopRule:
     def turned_around(self, odo: "Odometry", after: str) -> None:
         """The robot turned round after ``odo.distance`` metres the wrong way: it now stands that much
         plus the oo's usual overshoot before the run's first place; start the run afresh from there."""
-        self.behind, self.wrong_way = set(), False
-        self.hits.clear()
+        self.behind, self.wrong_way, self.trigger = set(), False, None
         self.recent.clear()
-        self.seen_target, self.trigger, self.lost = False, None, 0
+        self._forget_target()
         if self.metres is not None and after in CF_START_AHEAD_M:
             self._set_prior(self.metres + CF_START_AHEAD_M[after] + 2 * odo.distance)
         else:
@@ -594,8 +593,7 @@ class _StopRule:
                 if outer:
                     self._propose(odo.distance + CF_LOST_AFTER_M, "landmark left the view")
                 else:                          # a recognition drop-out in mid-image: not gone, wait for it
-                    self.seen_target, self.lost = False, 0
-                    self.hits.clear()
+                    self._forget_target()
         if self.trigger is not None and odo.distance >= self.trigger[0]:
             return True, self.trigger[1]
         return None
@@ -604,7 +602,11 @@ class _StopRule:
         """Stop at odometry ``at`` for reason ``why`` unless the map says that is far too early (a
         picture of the target seen from a neighbouring door, or a false recognition)."""
         if self.aim is not None and at < self.aim - CF_EARLY_M:
-            self.seen_target, self.lost = False, 0
-            self.hits.clear()
+            self._forget_target()
             return
         self.trigger = (at, why)
+
+    def _forget_target(self) -> None:
+        """Wait for the target's picture to be recognised steadily again (from scratch)."""
+        self.seen_target, self.lost = False, 0
+        self.hits.clear()
