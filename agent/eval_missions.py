@@ -163,6 +163,7 @@ def evaluate(maps: int = 10, missions: int = 5, seed: int = 0, offices: int = OF
 
 def summarise(results: list[dict], **info) -> dict:
     """``{"missions", "success", "success_rate", "mean_activations", "mean_steps", "failures": {cause: n}, ...}``."""
+    from agent.executor import BY_ODOMETRY
     n = len(results)
     failures: dict[str, int] = {}
     for r in results:
@@ -177,7 +178,7 @@ def summarise(results: list[dict], **info) -> dict:
             "mean_steps": float(np.mean([r["steps"] for r in results])) if n else 0.0,
             "replans": sum(r["replans"] for r in results),
             # cf activations the map's length prior ended (odometry), of all cf activations
-            "cf_ended_by_odometry": sum(a[0] == "cf" and a[2].startswith("odometry") for r in results for a in r["ended"]),
+            "cf_ended_by_odometry": sum(a[0] == "cf" and a[2].startswith(BY_ODOMETRY) for r in results for a in r["ended"]),
             "cf_activations": sum(a[0] == "cf" for r in results for a in r["ended"]),
             "failures": dict(sorted(failures.items(), key=lambda kv: -kv[1])),
             "steps_per_second": steps / secs if secs else None,

@@ -88,6 +88,7 @@ CF_DOOR_BEFORE_M = 1.0              # an entrance run should end this far before
 CF_SHORT_M = 2.5                    # target door nearer than this at the start: its picture is beside/behind the robot
 CF_EARLY_M = 1.0                    # a picture trigger that would stop this much before the expected place is wrong
 CF_OVERSHOOT_M = 0.2                # nothing recognised this far past the expected place: stop there anyway
+BY_ODOMETRY = "odometry: "          # how every "ended_by" of a stop by the map prior begins (reports count them)
 WRONG_WAY_M = 4.0                   # within this much cf travel after oo, pictures of doors behind the start ...
 BEHIND_M = 2.5                      # ... (more than this behind it along the corridor) seen steadily: oo turned the wrong way
 BEHIND_LATERAL_M = 1.5             # ... and within this of its line (a corridor is 2 m wide)
@@ -563,9 +564,9 @@ class _StopRule:
             # the map's prior: a door nearer than the camera can show its picture, or nothing recognised
             # well past where the run should end (a missed picture): stop by odometry
             if self.short and self.trigger is None and odo.distance >= self.aim:
-                return True, "odometry: the door is near (its picture out of view)"
+                return True, BY_ODOMETRY + "the door is near (its picture out of view)"
             if odo.distance >= self.aim + CF_OVERSHOOT_M and (self.trigger is None or self.trigger[0] > odo.distance):
-                return True, "odometry: past the expected place, picture not recognised"
+                return True, BY_ODOMETRY + "past the expected place, picture not recognised"
         if self.behind and odo.distance <= WRONG_WAY_M and seen.landmark in self.behind:
             if sum(p in self.behind for p in self.recent) >= UNEXPECTED_NEED - 1:
                 self.wrong_way = True
