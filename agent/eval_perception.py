@@ -13,7 +13,9 @@ rendered with ``--seed``:
   100 pixels and marks a written place, answered with that place.  Unwritten rejection: views of the
   unwritten places' pictures answered None.  False detection rate: views
   with no picture pixel at all (place views that show none, and landmark poses re-rendered with every
-  picture hidden) that are answered with any place.
+  picture hidden) that are answered with any place.  Passing accuracy: views that look along a
+  picture's wall, as the executor's cf sees it while it drives past (35-85 deg off the picture's normal,
+  steeper than any other view), answered with that place; counted apart from the accuracy.
 """
 from __future__ import annotations
 
@@ -29,7 +31,7 @@ from agent.vocabulary import PLACE_TYPES
 
 
 def evaluate(buildings: int = 10, seed: int = 0, pd_weights=None, lmpd_weights=None, offices: int = 16,
-             place_views: int = 30, landmark_views: int = 4, progress: bool = True) -> dict:
+             place_views: int = 30, landmark_views: int = 4, progress: bool = True, passing_views: int = 4) -> dict:
     """The perception report as a dict (see the module docstring)."""
     from tqdm import tqdm
     from agent.perception import LandmarkDetector, PlaceDetector
@@ -39,6 +41,8 @@ def evaluate(buildings: int = 10, seed: int = 0, pd_weights=None, lmpd_weights=N
     import torch
     if buildings < 1:
         raise BehavenavError(f"--buildings must be >= 1, got {buildings}")
+    if passing_views < 0:
+        raise BehavenavError(f"--passing-views must be >= 0, got {passing_views}")
     t0 = time.time()
     torch.set_num_threads(1)
     pd, lm = PlaceDetector(pd_weights), LandmarkDetector(lmpd_weights)
@@ -47,7 +51,8 @@ def evaluate(buildings: int = 10, seed: int = 0, pd_weights=None, lmpd_weights=N
     for i in tqdm(range(buildings), desc="eval perception", unit="building", disable=not progress):
         bseed = building_seed("eval", i)
         plan = perception_building(bseed, "eval", offices)
-        views = render_building_views(plan, seed * 1_000_003 + bseed, place_views, landmark_views)
+        views = render_building_views(plan, seed * 1_000_003 + bseed, place_views, landmark_views,
+                                      passing_views=passing_views)
         m = views["kind"] == 0
         if m.any():
             pred = pd.predict_batch(views["rgb"][m])
@@ -56,7 +61,7 @@ def evaluate(buildings: int = 10, seed: int = 0, pd_weights=None, lmpd_weights=N
     n = int(conf.sum())
     sums = {k: sum(p[k] for p in parts) for k in ("correct", "images", "false_detections", "negatives",
                                                   "hidden_false", "hidden", "places_written",
-                                                  "unwritten_rejected", "unwritten")}
+                                                  "unwritten_rejected", "unwritten", "passing_correct", "passing")}
     by_n: dict[str, list[int]] = {}
     for p in parts:
         for k, v in p["views_by_picture_pixels"].items():
@@ -71,6 +76,8 @@ def evaluate(buildings: int = 10, seed: int = 0, pd_weights=None, lmpd_weights=N
                  "false_detection_rate_hidden_pictures": sums["hidden_false"] / max(1, sums["hidden"]),
                  "unwritten_rejection_rate": sums["unwritten_rejected"] / max(1, sums["unwritten"]),
                  "unwritten_views": sums["unwritten"],
+                 "passing_accuracy": sums["passing_correct"] / sums["passing"] if sums["passing"] else None,
+                 "passing_views": sums["passing"],
                  "images": sums["images"], "negatives": sums["negatives"], "places_written": sums["places_written"],
                  "min_picture_pixels": MIN_LANDMARK_PX,
                  "accuracy_by_picture_pixels": {k: (c / t if t else None) for k, (c, t) in by_n.items()},
@@ -98,6 +105,8 @@ def format_report(r: dict) -> str:
               f"(pictures hidden: {lm['false_detection_rate_hidden_pictures']:.4f})",
               f"     unwritten pictures rejected {lm['unwritten_rejection_rate']:.4f} on {lm['unwritten_views']} views "
               f"(every 5th place of a building left out of its memory)",
+              (f"     passing views (looking along the picture's wall, as cf drives past) {lm['passing_accuracy']:.4f} "
+               f"on {lm['passing_views']} views" if lm["passing_views"] else "     no passing views"),
               "     accuracy by picture size: " + ", ".join(
                   f"{k} {v:.3f} ({lm['views_by_picture_pixels'][k]})" if v is not None else f"{k} - (0)"
                   for k, v in lm["accuracy_by_picture_pixels"].items()),
@@ -107,7 +116,7 @@ def format_report(r: dict) -> str:
 
 def run(args: argparse.Namespace) -> int:
     report = evaluate(args.buildings, args.seed, args.pd, args.lmpd, args.offices, args.place_views,
-                      args.landmark_views, progress=not args.quiet)
+                      args.landmark_views, progress=not args.quiet, passing_views=args.passing_views)
     print(format_report(report))
     if args.json:
         path = Path(args.json)
@@ -130,6 +139,8 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--offices", type=int, default=16, metavar="K", help="offices per building (default 16)")
     p.add_argument("--place-views", type=int, default=30, metavar="N", help="place views per place type and building")
     p.add_argument("--landmark-views", type=int, default=4, metavar="N", help="test views per picture")
+    p.add_argument("--passing-views", type=int, default=4, metavar="N",
+                   help="views per picture along its wall, as a cf drives past it (default 4; 0: none)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
     return p

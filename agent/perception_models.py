@@ -18,11 +18,17 @@
   :func:`hard_max` picks the place with the highest score, or none when ``alpha_unk`` is higher.
   Deviations from the paper, on purpose: slots are *averaged* per place instead of summed, so that a
   place written from more views does not score higher just for that (with m views per place, as in the
-  paper, the two differ by the constant m, which ``scale`` absorbs); and with ``pool="weighted"`` (the
-  default) each region's cosine is weighted by sigmoid(objectness), so the ~78 regions of wall and
+  paper, the two differ by the constant m, which ``scale`` absorbs); and with ``pool="weighted"`` or
+  ``"mean"`` each region's cosine is weighted by sigmoid(objectness), so the ~78 regions of wall and
   floor around a picture add ~0 instead of noise (``pool="sum"`` is the paper's plain sum: with a
   backbone trained from scratch the background cosines drown the picture's; in our first runs it
   stalled at ~5% validation accuracy, and a control with the box's region alone learned in 30 steps).
+  ``pool="mean"`` (the default) divides that weighted sum by the sum of the weights (plus MEAN_EPS):
+  with a sum, a picture's score grows with the regions it covers, so no one threshold suits a far
+  picture in one region and a near one in twenty; the far one could not beat the unknown score at all.
+  Same data, 8 epochs, validation (held-out designs): weighted sum 78.2%, mean 88.7%; on views along
+  the picture's wall (what a cf passing a door sees) 62.3% and 78.3%.  Two dilated ``context`` layers
+  on the region grid (see :class:`LandmarkNet`) add to that: 88.6% and 81.9%.
   A 1x1 ``objectness`` head (trained with the landmark boxes) says which region holds a picture, so a
   memory can be written from views without boxes: the key is taken at the most picture-like region
   (the paper takes "the image region that most overlaps the landmark", known during training).
@@ -55,6 +61,10 @@ def grid_shape(height: int = IMAGE_HEIGHT, width: int = IMAGE_WIDTH) -> tuple[in
 
 def _cbr(cin: int, cout: int, k: int, stride: int) -> list[nn.Module]:
     return [nn.Conv2d(cin, cout, k, stride, k // 2, bias=False), nn.BatchNorm2d(cout), nn.ReLU(inplace=True)]
+
+
+def _cbr_dilated(c: int, dilation: int) -> list[nn.Module]:
+    return [nn.Conv2d(c, c, 3, 1, dilation, dilation=dilation, bias=False), nn.BatchNorm2d(c), nn.ReLU(inplace=True)]
 
 
 class _Normalise(nn.Module):
@@ -101,15 +111,19 @@ class PlaceNet(nn.Module):
 
 # ------------------------------------------------------------------------------------------ lmpd
 LMPD_ARCH: dict[str, Any] = {"width": 12, "features": 64, "embed": 64, "height_px": IMAGE_HEIGHT,
-                             "width_px": IMAGE_WIDTH, "pool": "weighted"}
-POOLS = ("weighted", "sum")
+                             "width_px": IMAGE_WIDTH, "pool": "mean", "context": (2, 4)}
+POOLS = ("weighted", "sum", "mean")
+#: ``pool="mean"``: the weighted sum of region cosines is divided by (sum of region weights + this), a
+#: weighted mean over the picture's regions; the constant keeps a frame without any picture-like region
+#: (all weights ~0) near 0 instead of dividing noise by noise
+MEAN_EPS = 0.25
 
 
 class LandmarkNet(nn.Module):
     """Region descriptors, keys, queries, objectness and the memory scores of the paper's Eq. (MemNw)."""
 
     def __init__(self, width: int = 12, features: int = 64, embed: int = 64, height_px: int = IMAGE_HEIGHT,
-                 width_px: int = IMAGE_WIDTH, pool: str = "weighted") -> None:
+                 width_px: int = IMAGE_WIDTH, pool: str = "weighted", context: tuple[int, ...] = ()) -> None:
         super().__init__()
         if pool not in POOLS:
             raise ValueError(f"unknown region pooling {pool!r}; accepted: {', '.join(POOLS)}")
@@ -118,8 +132,12 @@ class LandmarkNet(nn.Module):
         self.size = (int(height_px), int(width_px))
         self.grid = grid_shape(*self.size)
         self.norm = _Normalise(3)
+        # ``context``: dilations of extra 3x3 layers on the region grid; each widens what one region
+        # sees (receptive field 63 px without them, +32*d px per layer) at no change of the grid, so a
+        # picture filling half the image still has regions that see all of it, as a key region does
+        ctx = [m for d in context for m in _cbr_dilated(c, int(d))]
         self.backbone = nn.Sequential(*_cbr(3, w, 3, 2), *_cbr(w, 2 * w, 3, 2), *_cbr(2 * w, 3 * w, 3, 2),
-                                      *_cbr(3 * w, c, 3, 2), *_cbr(c, c, 3, 1), nn.Conv2d(c, c, 1))
+                                      *_cbr(3 * w, c, 3, 2), *_cbr(c, c, 3, 1), *ctx, nn.Conv2d(c, c, 1))
         self.objectness = nn.Conv2d(c, 1, 1)
         self.key = nn.Linear(c, int(embed), bias=False)      # the paper's F (memory keys)
         self.query = nn.Linear(c, int(embed), bias=False)    # the paper's W (image regions)
@@ -143,7 +161,7 @@ class LandmarkNet(nn.Module):
         """Queries of (B, R, C) region descriptors: unit-length W(d), each times its region's weight,
         sigmoid(objectness) with ``pool="weighted"``, 1 with ``pool="sum"`` (the paper)."""
         q = F.normalize(self.query(descriptors), dim=-1)
-        if self.pool == "weighted":
+        if self.pool in ("weighted", "mean"):
             if objectness is None:
                 raise ValueError("weighted pooling needs the regions' objectness logits")
             q = q * torch.sigmoid(objectness).unsqueeze(-1)
@@ -155,6 +173,8 @@ class LandmarkNet(nn.Module):
         ``slot_place`` (K,) says which place each key (memory slot) belongs to.  Cosines (times the region
         weights) are summed over regions, averaged over a place's slots, times the trained scale."""
         qsum = queries.sum(dim=1)                              # sum over regions (of weighted unit vectors)
+        if self.pool == "mean":                                # |q_l| is region l's weight w_l
+            qsum = qsum / (queries.norm(dim=-1).sum(dim=1, keepdim=True) + MEAN_EPS)
         cos = qsum @ keys.T                                    # (B, K): sum_l w_l cos(q_l, k)
         onehot = F.one_hot(slot_place.long(), n_places).to(cos.dtype)   # (K, P)
         per_place = (cos @ onehot) / onehot.sum(0).clamp_min(1.0)

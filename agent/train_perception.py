@@ -14,7 +14,11 @@ image and its segmentation mask, via :func:`sim.datagen.render`), one ``.npz`` p
   as large), up to 55 deg off its normal, anywhere in the image (yaw jitter +-30 deg); and for every
   third of them **the same pose with the pictures hidden** (kind 2): the hardest "no landmark" image;
 * **tour views** (kind 3): what a guided tour writes into a building's memory, three per picture,
-  from 1.2 to 2.5 m (x2 in halls), within 30 deg of the normal, roughly centred.
+  from 1.2 to 2.5 m (x2 in halls), within 30 deg of the normal, roughly centred;
+* **passing views** (kind 4): what the executor sees while a ``cf`` drives past a picture: looking
+  along its wall from 0.4 to 1.6 m off it (a corridor's width) and 1 to 6 m before it (x2 in halls),
+  so the picture is 35 to 85 deg off its normal, steeper than any landmark view.  Drawn after all
+  other views with their own random stream, so the views of kinds 0-3 do not depend on them.
 
 **Designs are held out**: a building's pictures are redrawn (deterministically from its seed) from a
 set of designs that depends on its split: training buildings only from ``TRAIN_DESIGNS`` (design % 5 != 0),
@@ -62,7 +66,8 @@ VAL_DESIGNS: tuple[int, ...] = HELD_OUT_DESIGNS
 TRAIN_DESIGNS: tuple[int, ...] = tuple(d for d in range(LANDMARK_POOL) if d % 5 != 0)
 DESIGNS_OF_SPLIT = {"train": TRAIN_DESIGNS, "val": VAL_DESIGNS, "eval": HELD_OUT_DESIGNS}
 
-KIND_NAMES = ("place", "landmark", "hidden", "tour")
+KIND_NAMES = ("place", "landmark", "hidden", "tour", "passing")
+PASS_KIND = 4
 MIN_AHEAD = 1.0          # m of free view straight ahead for a place view
 MIN_LANDMARK_PX = 100    # a picture this large (pixels) "is in the image" (datagen's landmark_min_pixels)
 OFFICES = 16             # offices per building (datagen's default)
@@ -180,6 +185,23 @@ def _landmark_pose(plan: FloorPlan, lm, rng, dist, max_angle_deg: float, jitter_
     return None
 
 
+def _passing_pose(plan: FloorPlan, lm, rng, off_wall=(0.4, 1.6), before=(1.0, 6.0), tries: int = 60):
+    """A pose looking along the picture's wall towards it, as a robot driving past it looks."""
+    from sim.kinematics import disc_free
+    nx_, ny_ = lm.normal
+    tx, ty = -ny_, nx_
+    k = lm.size / LANDMARK_SIZE
+    for _ in range(tries):
+        a = rng.uniform(*off_wall) * k
+        s = rng.uniform(*before) * k * (1 if rng.random() < 0.5 else -1)
+        x, y = lm.x + a * nx_ + s * tx, lm.y + a * ny_ + s * ty
+        if plan.place_type_at(x, y) is None or not disc_free(plan, x, y):
+            continue
+        yaw = math.atan2(-s * ty, -s * tx) + rng.normal(0.0, math.radians(12))
+        return (float(x), float(y), float((yaw + math.pi) % (2 * math.pi) - math.pi))
+    return None
+
+
 # =========================================================================================== rendering
 class _Recorder:
     """Renders poses of one World and keeps per-frame columns."""
@@ -241,7 +263,7 @@ class _Recorder:
 
 
 def render_building_views(plan: FloorPlan, seed: int, place_views: int = 40, landmark_views: int = 6,
-                          tour_views: int = 3, hidden_every: int = 3) -> dict[str, np.ndarray]:
+                          tour_views: int = 3, hidden_every: int = 3, passing_views: int = 0) -> dict[str, np.ndarray]:
     """All perception views of one building (see the module docstring), as per-frame arrays; ``target``
     is the landmark a landmark/tour view was aimed at (-1 for place views)."""
     from sim.kinematics import wall_boxes
@@ -284,19 +306,34 @@ def render_building_views(plan: FloorPlan, seed: int, place_views: int = 40, lan
                     continue
                 rec.add(pose, 3, lm.id, r)
                 got += 1
+        prng = np.random.default_rng([int(seed), 0x9A55])
+        for lm in plan.landmarks:
+            got = 0
+            for _ in range(passing_views * 3):
+                if got >= passing_views:
+                    break
+                pose = _passing_pose(plan, lm, prng)
+                if pose is None:
+                    break
+                r = rec.render(pose)
+                if r[1] is None or r[1].id != lm.id or r[2] < 30:
+                    continue
+                rec.add(pose, PASS_KIND, lm.id, r)
+                got += 1
     return rec.arrays()
 
 
 # =========================================================================================== data folders
 def _building_task(args) -> dict:
-    folder, split, index, seed, offices, place_views, landmark_views = args
+    folder, split, index, seed, offices, place_views, landmark_views, passing_views = args
     from sim.splits import building_seed
     bseed = building_seed(split, index)
     name = f"{split}-{index:05d}.npz"
     path = Path(folder) / name
     if not path.is_file():
         plan = perception_building(bseed, split, offices)
-        arrays = render_building_views(plan, seed * 1_000_003 + bseed, place_views, landmark_views)
+        arrays = render_building_views(plan, seed * 1_000_003 + bseed, place_views, landmark_views,
+                                       passing_views=passing_views)
         tmp = path.with_name(path.name + ".tmp.npz")
         np.savez_compressed(tmp, building=np.int64(bseed), **arrays)
         tmp.replace(path)
@@ -307,7 +344,7 @@ def _building_task(args) -> dict:
 
 def make_perception_data(out: str | Path, buildings: int = 60, seed: int = 0, val_buildings: int | None = None,
                          offices: int = OFFICES, workers: int = 1, place_views: int = 40, landmark_views: int = 6,
-                         progress: bool = True) -> Path:
+                         progress: bool = True, passing_views: int = 4) -> Path:
     """Render the perception views of ``buildings`` training buildings (``building_seed('train', i)``)
     and ``val_buildings`` validation buildings into ``out`` (one npz per building plus manifest.json).
     Resumable: finished buildings are kept.  Returns the manifest path."""
@@ -318,7 +355,7 @@ def make_perception_data(out: str | Path, buildings: int = 60, seed: int = 0, va
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     params = {"seed": seed, "offices": offices, "place_views": place_views, "landmark_views": landmark_views,
-              "width": IMAGE_WIDTH, "height": IMAGE_HEIGHT, "fov_deg": FOV_DEG}
+              "passing_views": passing_views, "width": IMAGE_WIDTH, "height": IMAGE_HEIGHT, "fov_deg": FOV_DEG}
     mpath = out / MANIFEST
     if mpath.is_file():
         old = json.loads(mpath.read_text())
@@ -326,8 +363,8 @@ def make_perception_data(out: str | Path, buildings: int = 60, seed: int = 0, va
             raise BehavenavError(f"{out} holds perception data of other parameters ({old.get('params')}); use another folder")
     mpath.write_text(json.dumps({"format": DATA_FORMAT, "version": DATA_VERSION, "params": params,
                                  "complete": False, "buildings": []}, indent=1))
-    tasks = [(str(out), "train", i, seed, offices, place_views, landmark_views) for i in range(buildings)]
-    tasks += [(str(out), "val", i, seed, offices, place_views, landmark_views) for i in range(val_buildings)]
+    tasks = [(str(out), "train", i, seed, offices, place_views, landmark_views, passing_views) for i in range(buildings)]
+    tasks += [(str(out), "val", i, seed, offices, place_views, landmark_views, passing_views) for i in range(val_buildings)]
     t0 = time.time()
     bar = tqdm(total=len(tasks), unit="building", desc="perception data", disable=not progress)
     done = []
@@ -657,7 +694,7 @@ def train_lmpd(data, out, epochs: int | None, seed: int, arch: dict | None = Non
         kbest = torch.from_numpy(b.best[idx[:nk]]).long()
         keys = net.keys(desc[torch.arange(nk), kbest])
         target = torch.from_numpy(np.minimum(1.0, b.frac[idx] * 2.0))
-        if net.pool == "weighted":
+        if net.pool in ("weighted", "mean"):
             # teacher forcing of the region weights: from the boxes' (target) weights at the start to
             # the network's own sigmoid(objectness) after `teacher` of the steps (what run time uses);
             # with untrained weights, the ~78 background regions drown the picture's cosine
@@ -713,12 +750,14 @@ def evaluate_lmpd_buildings(net_or_detector, buildings: list[dict], use_boxes: b
     name) unwritten, then detect on every other view.  Accuracy over views whose most visible picture
     has >= MIN_LANDMARK_PX pixels and marks a written place (also by picture size); false detection
     rate over views with no picture pixel at all (natural ones, and landmark poses with the pictures
-    hidden); unwritten rejection rate: views of the unwritten places' pictures answered None."""
+    hidden); unwritten rejection rate: views of the unwritten places' pictures answered None.  Passing
+    views (kind 4, if the data has them) are counted apart, in ``passing_accuracy``: they are steeper
+    than every other view, and are what the executor's cf needs."""
     from agent.perception import LandmarkDetector, LandmarkMemory
     det = net_or_detector if isinstance(net_or_detector, LandmarkDetector) else LandmarkDetector.from_net(net_or_detector)
     buckets = ((MIN_LANDMARK_PX, 300), (300, 1000), (1000, 10 ** 9))
     c = {"correct": 0, "images": 0, "false_detections": 0, "negatives": 0, "hidden_false": 0, "hidden": 0,
-         "places_written": 0, "unwritten_rejected": 0, "unwritten": 0}
+         "places_written": 0, "unwritten_rejected": 0, "unwritten": 0, "passing_correct": 0, "passing": 0}
     by = {f"{lo}-{hi if hi < 10 ** 9 else 'max'}px": [0, 0] for lo, hi in buckets}
     for b in buildings:
         mem = LandmarkMemory(det)
@@ -732,7 +771,13 @@ def evaluate_lmpd_buildings(net_or_detector, buildings: list[dict], use_boxes: b
             rows = tour[places[tour] == place]
             mem.write(str(place), b["rgb"][rows], boxes=b["landmark_box"][rows] if use_boxes else None)
         c["places_written"] += len(mem)
-        q = np.nonzero(b["kind"] != 3)[0]
+        passing = np.nonzero(b["kind"] == PASS_KIND)[0]
+        passing = passing[(b["landmark_pixels"][passing] >= MIN_LANDMARK_PX) & np.isin(places[passing], mem.places)]
+        if len(passing):
+            got = mem.detect_batch(b["rgb"][passing])
+            c["passing_correct"] += sum(g.place == str(places[i]) for g, i in zip(got, passing))
+            c["passing"] += len(passing)
+        q = np.nonzero((b["kind"] != 3) & (b["kind"] != PASS_KIND))[0]
         big = q[b["landmark_pixels"][q] >= MIN_LANDMARK_PX]
         unw = big[np.isin(places[big], list(left))] if left else big[:0]
         pos = big[np.isin(places[big], mem.places)]
@@ -762,6 +807,7 @@ def evaluate_lmpd_buildings(net_or_detector, buildings: list[dict], use_boxes: b
             "false_detection_rate": c["false_detections"] / max(1, c["negatives"]),
             "false_detection_rate_hidden_pictures": c["hidden_false"] / max(1, c["hidden"]),
             "unwritten_rejection_rate": c["unwritten_rejected"] / max(1, c["unwritten"]),
+            "passing_accuracy": c["passing_correct"] / c["passing"] if c["passing"] else None,
             "accuracy_by_picture_pixels": {k: (v[0] / v[1] if v[1] else None) for k, v in by.items()},
             "views_by_picture_pixels": {k: v[1] for k, v in by.items()},
             "correct_by_picture_pixels": {k: v[0] for k, v in by.items()}, **c}
@@ -794,10 +840,12 @@ def main(argv: list[str] | None = None) -> int:
     m.add_argument("--offices", type=int, default=OFFICES)
     m.add_argument("--place-views", type=int, default=40)
     m.add_argument("--landmark-views", type=int, default=6)
+    m.add_argument("--passing-views", type=int, default=4)
     args = p.parse_args(argv)
     try:
         path = make_perception_data(args.out, args.buildings, args.seed, args.val_buildings, args.offices,
-                                    args.workers, args.place_views, args.landmark_views)
+                                    args.workers, args.place_views, args.landmark_views,
+                                    passing_views=args.passing_views)
     except BehavenavError as exc:
         print(f"error: {exc}")
         return 1

@@ -55,6 +55,9 @@ def register(subparsers) -> argparse.ArgumentParser:
                         "landmark views of --maps training buildings (+ a tenth as validation) into --out")
     p.add_argument("--place-views", type=int, default=60, metavar="K",
                    help="with --perception: place-type views per building (default 60)")
+    p.add_argument("--passing-views", type=int, default=4, metavar="K",
+                   help="with --perception: views per picture looking along its wall, as a cf drives past "
+                        "it (default 4; 0 for the data of the weights shipped before they existed)")
     p.set_defaults(func=run)
 
     def error(message: str):
@@ -83,9 +86,12 @@ def run(args: argparse.Namespace) -> int:
             raise BehavenavError("--perception needs --out DIR")
         if args.maps < 1 or args.place_views < 1 or args.workers < 1:
             raise BehavenavError("--maps, --place-views and --workers must be >= 1")
+        if args.passing_views < 0:
+            raise BehavenavError(f"--passing-views must be >= 0, got {args.passing_views}")
         from agent.train_perception import make_perception_data
         path = make_perception_data(args.out, buildings=args.maps, seed=args.seed, offices=args.offices,
-                                    workers=args.workers, place_views=args.place_views, progress=not args.quiet)
+                                    workers=args.workers, place_views=args.place_views, progress=not args.quiet,
+                                    passing_views=args.passing_views)
         print(f"perception views of {args.maps} buildings in {args.out} (manifest {path})")
         return 0
     if args.behavior is None or args.episodes is None or args.out is None:

@@ -35,6 +35,8 @@ def test_eval_perception_writes_the_json_report(weights, tmp_path, capsys):
     assert r["pd"]["accuracy"] == pytest.approx(sum(conf[i][i] for i in range(3)) / r["pd"]["images"])
     assert 0 <= r["lmpd"]["accuracy"] <= 1 and 0 <= r["lmpd"]["false_detection_rate"] <= 1
     assert r["lmpd"]["images"] > 0 and r["lmpd"]["negatives"] > 0 and r["seed"] == 4
+    assert r["lmpd"]["passing_views"] > 0 and 0 <= r["lmpd"]["passing_accuracy"] <= 1
+    assert "passing views" in table
 
 
 def test_eval_perception_errors(weights, tmp_path, capsys):
@@ -44,3 +46,6 @@ def test_eval_perception_errors(weights, tmp_path, capsys):
     with pytest.raises(BehavenavError, match="--buildings"):
         from agent.eval_perception import evaluate
         evaluate(0, pd_weights=weights[0], lmpd_weights=weights[1])
+    with pytest.raises(BehavenavError, match="--passing-views"):
+        from agent.eval_perception import evaluate
+        evaluate(1, pd_weights=weights[0], lmpd_weights=weights[1], passing_views=-1)

@@ -60,6 +60,26 @@ def test_landmark_net_shapes():
     assert torch.allclose(plain.queries(desc).norm(dim=-1), torch.ones(2, rows * cols), atol=1e-5)
 
 
+def _receptive_width(net: LandmarkNet) -> int:
+    """Pixel columns that move the descriptor of the region in the middle of the grid."""
+    net.eval()
+    x = (torch.rand(1, 3, H, W) * 255).requires_grad_(True)
+    desc, _ = net.regions(x)
+    rows, cols = net.grid
+    desc[0, (rows // 2) * cols + cols // 2].abs().sum().backward()
+    return int((x.grad.abs().sum(dim=(0, 1, 2)) > 0).sum())
+
+
+def test_context_layers_widen_what_a_region_sees_on_the_same_grid():
+    torch.manual_seed(0)
+    plain = LandmarkNet(**{**LMPD_ARCH, "context": ()})
+    wide = build("lmpd", {**LMPD_ARCH, "context": [2, 4]})          # as a weight file stores it
+    assert wide.grid == plain.grid
+    assert wide.regions(torch.rand(1, 3, H, W) * 255)[0].shape == plain.regions(torch.rand(1, 3, H, W) * 255)[0].shape
+    narrow_px, wide_px = _receptive_width(plain), _receptive_width(wide)
+    assert narrow_px <= 70 and wide_px == W                           # 63 px without, the whole width with
+
+
 def test_place_input_gray_and_rgb_agree():
     rgb = np.random.default_rng(0).integers(0, 256, (H, W, 3), dtype=np.uint8)
     import cv2
@@ -82,7 +102,7 @@ def test_bad_images_are_clear_errors(random_weights):
 
 # ---------------------------------------------------------------------------------------- scoring
 def test_scores_sum_over_regions_and_average_slots():
-    net = LandmarkNet(**LMPD_ARCH)
+    net = LandmarkNet(**{**LMPD_ARCH, "pool": "weighted"})     # the paper's sum (mean: see below)
     g = torch.Generator().manual_seed(0)
     q = torch.nn.functional.normalize(torch.randn(3, 80, 8, generator=g), dim=-1)
     k = torch.nn.functional.normalize(torch.randn(5, 8, generator=g), dim=-1)
@@ -94,6 +114,28 @@ def test_scores_sum_over_regions_and_average_slots():
             js = [j for j in range(5) if slot[j] == i]
             want = scale * sum(float((q[b, l] @ k[j])) for l in range(80) for j in js) / len(js)
             assert math.isclose(float(alpha[b, i].detach()), want, rel_tol=1e-4, abs_tol=1e-4)
+
+
+def test_mean_pooling_scores_a_picture_alike_whatever_its_size():
+    from agent.perception_models import MEAN_EPS
+    net = LandmarkNet(**{**LMPD_ARCH, "pool": "mean"})
+    key = torch.nn.functional.normalize(torch.ones(1, 8), dim=-1)
+    scale = float(net.log_scale.detach().exp())
+
+    def picture(regions: int, weight: float = 0.99) -> torch.Tensor:
+        q = torch.zeros(1, 80, 8)
+        q[0, :regions] = key[0] * weight          # `regions` regions show the picture, the rest nothing
+        return q
+
+    far, near = (float(net.scores(picture(n), key, torch.tensor([0]), 1)[0, 0].detach()) for n in (1, 20))
+    assert math.isclose(near, scale * 19.8 / (19.8 + MEAN_EPS), rel_tol=1e-5)
+    assert math.isclose(far, scale * 0.99 / (0.99 + MEAN_EPS), rel_tol=1e-5)
+    assert near / far < 1.3                              # the plain weighted sum: 20 times
+    summed = LandmarkNet(**{**LMPD_ARCH, "pool": "weighted"})
+    s_far, s_near = (float(summed.scores(picture(n), key, torch.tensor([0]), 1)[0, 0].detach()) for n in (1, 20))
+    assert math.isclose(s_near / s_far, 20.0, rel_tol=1e-5)
+    # no picture-like region at all: ~0, not noise divided by noise
+    assert abs(float(net.scores(picture(80, 1e-4), key, torch.tensor([0]), 1)[0, 0].detach())) < 0.05 * scale
 
 
 def test_training_softmax_has_a_constant_unknown_score_and_run_time_is_a_hard_max():
@@ -136,6 +178,9 @@ def test_memory_detect_is_the_hard_max_of_the_paper_scores(random_weights):
         k = net.keys(d[[0, 1, 2], [4 * 10 + 4, 4 * 10 + 4, 2 * 10 + 2]])
         q = torch.nn.functional.normalize(net.query(d[3]), dim=-1) * torch.sigmoid(o[3])[:, None]
         cos = (q @ k.T).sum(0)
+        if net.pool == "mean":        # the default: divided by the regions' summed weights
+            from agent.perception_models import MEAN_EPS
+            cos = cos / (float(torch.sigmoid(o[3]).sum()) + MEAN_EPS)
         want = [float(cos[0]), float(cos[1:].mean())]
         want = [w * float(net.log_scale.exp()) for w in want]
     s = mem.scores(img)

@@ -46,7 +46,7 @@ def test_data_folder(tiny_data):
     (b,) = read_perception_data(tiny_data, "train")
     n = len(b["kind"])
     assert b["rgb"].shape == (n, 120, 160, 3) and b["rgb"].dtype == np.uint8
-    assert set(np.unique(b["kind"])) == {0, 1, 2, 3}
+    assert set(np.unique(b["kind"])) == {0, 1, 2, 3, 4}
     # labels: pictures seen have a box inside the image; hidden-picture views show none
     seen = b["landmark"] >= 0
     assert np.all(b["landmark_box"][seen, 2] > b["landmark_box"][seen, 0])
@@ -55,6 +55,25 @@ def test_data_folder(tiny_data):
     assert set(b["design"][seen]) <= set(TRAIN_DESIGNS)
     with pytest.raises(BehavenavError, match="no eval buildings"):
         read_perception_data(tiny_data, "eval")
+
+
+def test_passing_views_look_along_the_wall_and_leave_the_other_views_alone():
+    from agent.train_perception import PASS_KIND, render_building_views
+    plan = perception_building(building_seed("train", 3), "train", offices=2)
+    without = render_building_views(plan, 7, place_views=2, landmark_views=1, passing_views=0)
+    full = render_building_views(plan, 7, place_views=2, landmark_views=1, passing_views=3)
+    other = full["kind"] != PASS_KIND
+    assert PASS_KIND not in without["kind"] and (~other).sum() >= len(plan.landmarks)
+    for k in ("pose", "landmark", "kind", "landmark_pixels"):
+        assert np.array_equal(without[k], full[k][other]), k
+    by_id = {lm.id: lm for lm in plan.landmarks}
+    for pose, lid, n in zip(full["pose"][~other], full["target"][~other], full["landmark_pixels"][~other]):
+        lm = by_id[int(lid)]
+        v = np.array([pose[0] - lm.x, pose[1] - lm.y])
+        off_normal = np.degrees(np.arccos(np.dot(v, lm.normal) / np.linalg.norm(v)))
+        heading = np.array([np.cos(pose[2]), np.sin(pose[2])])
+        assert 30 <= off_normal <= 90 and n >= 30       # steep, yet the picture is in view
+        assert np.dot(heading, -v) > 0                   # looking towards it, along the wall
 
 
 def test_a_datagen_folder_is_refused_with_a_hint(tmp_path):
