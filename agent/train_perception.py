@@ -42,6 +42,7 @@ import json
 import math
 import os
 import time
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -262,6 +263,23 @@ class _Recorder:
         }
 
 
+def _aimed_views(rec: _Recorder, lm, sample, n: int, tries: int, min_px: int):
+    """Up to ``n`` (pose, render) pairs of poses from ``sample()`` (None: give up) in which picture
+    ``lm`` is the most visible one, with at least ``min_px`` pixels; at most ``tries`` draws."""
+    got = 0
+    for _ in range(tries):
+        if got >= n:
+            return
+        pose = sample()
+        if pose is None:
+            return
+        r = rec.render(pose)
+        if r[1] is None or r[1].id != lm.id or r[2] < min_px:
+            continue
+        yield pose, r
+        got += 1
+
+
 def render_building_views(plan: FloorPlan, seed: int, place_views: int = 40, landmark_views: int = 6,
                           tour_views: int = 3, hidden_every: int = 3, passing_views: int = 0) -> dict[str, np.ndarray]:
     """All perception views of one building (see the module docstring), as per-frame arrays; ``target``
@@ -278,48 +296,21 @@ def render_building_views(plan: FloorPlan, seed: int, place_views: int = 40, lan
                 if pose is not None:
                     rec.add(pose, 0)
         for lm in plan.landmarks:
-            got = 0
-            for _ in range(landmark_views * 3):
-                if got >= landmark_views:
-                    break
-                pose = _landmark_pose(plan, lm, rng, (0.8, 5.0), 55.0, 30.0)
-                if pose is None:
-                    break
-                r = rec.render(pose)
-                if r[1] is None or r[1].id != lm.id or r[2] < 30:
-                    continue
+            sample = partial(_landmark_pose, plan, lm, rng, (0.8, 5.0), 55.0, 30.0)
+            for got, (pose, r) in enumerate(_aimed_views(rec, lm, sample, landmark_views, landmark_views * 3, 30)):
                 rec.add(pose, 1, lm.id, r)
                 if got % hidden_every == 0:
                     world.set_landmarks_visible(False)
                     rec.add(pose, 2, lm.id)
                     world.set_landmarks_visible(True)
-                got += 1
-            got = 0
-            for _ in range(tour_views * 6):
-                if got >= tour_views:
-                    break
-                pose = _landmark_pose(plan, lm, rng, (1.2, 2.5), 30.0, 8.0)
-                if pose is None:
-                    break
-                r = rec.render(pose)
-                if r[1] is None or r[1].id != lm.id or r[2] < 2 * MIN_LANDMARK_PX:
-                    continue
+            sample = partial(_landmark_pose, plan, lm, rng, (1.2, 2.5), 30.0, 8.0)
+            for pose, r in _aimed_views(rec, lm, sample, tour_views, tour_views * 6, 2 * MIN_LANDMARK_PX):
                 rec.add(pose, 3, lm.id, r)
-                got += 1
         prng = np.random.default_rng([int(seed), 0x9A55])
         for lm in plan.landmarks:
-            got = 0
-            for _ in range(passing_views * 3):
-                if got >= passing_views:
-                    break
-                pose = _passing_pose(plan, lm, prng)
-                if pose is None:
-                    break
-                r = rec.render(pose)
-                if r[1] is None or r[1].id != lm.id or r[2] < 30:
-                    continue
+            for pose, r in _aimed_views(rec, lm, partial(_passing_pose, plan, lm, prng), passing_views,
+                                        passing_views * 3, 30):
                 rec.add(pose, PASS_KIND, lm.id, r)
-                got += 1
     return rec.arrays()
 
 
