@@ -34,8 +34,9 @@ Behaviors do not know when to stop; perception does (paper §III-C), smoothed ov
   turn) and the robot is out in the exit corridor (``pd`` corridor, enough travel).
 
 Trouble: an oo can leave its office the wrong way (1-2% of runs); then the cf after it sees, within
-WRONG_WAY_M, pictures of places that lie behind its start (:func:`behind_pictures`), turns round on the
-spot and starts the run afresh.  Every activation has a step limit; when the robot is stuck (the image stands still, or the
+WRONG_WAY_M, pictures of places that lie behind its start (:func:`behind_pictures`; on a graph
+without positions, or without the map prior, :func:`behind_by_graph`: the places a few cf steps on
+from the office's other entrance), turns round on the spot and starts the run afresh.  Every activation has a step limit; when the robot is stuck (the image stands still, or the
 bumper keeps hitting) it backs off and turns on the spot, at most MAX_RECOVERIES times, before the
 activation fails with "no progress".  A picture of a place that the run cannot be near, seen steadily,
 makes the executor re-localise at that place when an activation fails and, with ``replan``, plan again
@@ -92,6 +93,7 @@ BY_ODOMETRY = "odometry: "          # how every "ended_by" of a stop by the map 
 WRONG_WAY_M = 4.0                   # within this much cf travel after oo, pictures of doors behind the start ...
 BEHIND_M = 2.5                      # ... (more than this behind it along the corridor) seen steadily: oo turned the wrong way
 BEHIND_LATERAL_M = 1.5             # ... and within this of its line (a corridor is 2 m wide)
+BEHIND_HOPS = (2, 4)               # without positions: cf steps from the office's other entrance (behind_by_graph)
 TURN_AROUND_OMEGA = 1.2             # rad/s on the spot, for pi of integrated yaw
 LOST_FRAMES = 3                     # a steadily seen target gone for this many frames: it left the view
 OO_AFTER_M, IO_AFTER_M, TURN_AFTER_M = 1.0, 0.9, 1.0
@@ -213,6 +215,24 @@ def behind_pictures(graph: nx.DiGraph, start: str) -> set[str]:
     return out - marks(graph, start)
 
 
+def behind_by_graph(graph: nx.DiGraph, office: str, start: str, hops: tuple[int, int] = BEHIND_HOPS) -> set[str]:
+    """Without node positions: the pictures of the places ``hops`` cf steps along from the office's
+    other entrance node (where an oo that turned the wrong way stands, facing that way).  A robot that
+    set off the right way from ``start`` does not see them ahead; the nearest door points are left out,
+    as a facing door there shows its picture beside the robot either way."""
+    out: set[str] = set()
+    for _, twin, b in graph.out_edges(office, data="behavior"):
+        if FAMILY_OF.get(b) != "oo" or twin == start:
+            continue
+        frontier = [twin]
+        for hop in range(1, hops[1] + 1):
+            frontier = [v for u in frontier for _, v, c in graph.out_edges(u, data="behavior") if c == "cf"]
+            for v in frontier:
+                if hop >= hops[0] or graph.nodes[v].get("kind") != "point":
+                    out |= marks(graph, v)
+    return out - marks(graph, start)
+
+
 def group_activations(plan: list[Triplet]) -> list[list[Triplet]]:
     """Runs of consecutive ``cf`` triplets are one activation; every other triplet is its own."""
     out: list[list[Triplet]] = []
@@ -255,6 +275,7 @@ class Executor:
             return res
         todo, index, hurried = group_activations(plan), 0, False
         after: str | None = None          # the behavior that ended where this activation starts
+        origin: str | None = None         # ... and the place it started from
         while todo:
             group = todo.pop(0)
             behavior = group[0][1]
@@ -267,8 +288,8 @@ class Executor:
                 # oo hands over early when the next door is its own entrance's (io next) or the one beside it
                 hurried = FAMILY_OF[behavior] == "oo" and bool(todo) and (
                     FAMILY_OF[todo[0][0][1]] == "io" or self._next_door(todo[0]))
-                out = self._activation(group, hurry=hurried, after=after)
-            after = behavior if out.ok else None
+                out = self._activation(group, hurry=hurried, after=after, origin=origin)
+            after, origin = (behavior, group[0][0]) if out.ok else (None, None)
             self.steps += out.steps
             end = ActivationEvent("end", index, behavior, list(group), steps=out.steps, ended_by=out.ended_by,
                                   ok=out.ok, detail=f"{out.recoveries} un-sticking manoeuvres" if out.recoveries else "")
@@ -350,12 +371,13 @@ class Executor:
         metres = corridor_metres(self.graph, group)
         return into_office and metres is not None and metres <= SHORT_HOP_M
 
-    def _activation(self, group: list[Triplet], hurry: bool = False, after: str | None = None) -> _Outcome:
+    def _activation(self, group: list[Triplet], hurry: bool = False, after: str | None = None,
+                    origin: str | None = None) -> _Outcome:
         behavior = group[0][1]
         fam = FAMILY_OF[behavior]
         beh = self._behavior(behavior)
         limit = STEP_LIMIT[fam] * (len(group) if fam == "cf" else 1)
-        stop = _StopRule(self, group, hurry, after)
+        stop = _StopRule(self, group, hurry, after, origin)
         odo = Odometry()
         still = bumps = recoveries = 0
         prev: np.ndarray | None = None
@@ -424,7 +446,8 @@ class Executor:
 class _StopRule:
     """When an activation is done, from smoothed percepts and own odometry (see the module docstring)."""
 
-    def __init__(self, ex: Executor, group: list[Triplet], hurry: bool = False, after: str | None = None) -> None:
+    def __init__(self, ex: Executor, group: list[Triplet], hurry: bool = False, after: str | None = None,
+                 origin: str | None = None) -> None:
         g = ex.graph
         self.hurry = hurry
         self.behavior = group[0][1]
@@ -468,8 +491,12 @@ class _StopRule:
             self._set_prior(metres - CF_START_AHEAD_M[after])
         self.metres = metres
         # after oo: pictures of doors well behind the start; seen steadily ahead, the robot faces the wrong way
-        self.behind = (behind_pictures(g, group[0][0]) - self.targets
-                       if self.fam == "cf" and after in ("ool", "oor") and ex.map_prior else set())
+        self.behind: set[str] = set()
+        if self.fam == "cf" and after in ("ool", "oor"):
+            if ex.map_prior and "x" in g.nodes[group[0][0]]:
+                self.behind = behind_pictures(g, group[0][0]) - self.targets
+            elif origin in g:          # the graph alone: what the run may show is never "behind"
+                self.behind = behind_by_graph(g, origin, group[0][0]) - self.expected
         self.wrong_way = False
 
     def _set_prior(self, ahead: float) -> None:

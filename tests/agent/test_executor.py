@@ -224,3 +224,29 @@ def test_pictures_of_doors_behind_the_start_seen_ahead_after_oo_mean_the_robot_f
     assert rule.aim == pytest.approx(10.0 + 1.4 + 2 * 0.3 - 1.0)
     assert not _toy_rule(10.0, "chl").behind   # only an oo can have left the wrong way
     assert not _toy_rule(10.0, "ool", map_prior=False).behind
+
+
+def test_without_positions_the_places_behind_come_from_the_graph():
+    """An office O1 with entrances Er (right) and El (left); from El the corridor runs on past a facing
+    door P1 (O5), an entrance P2 (O7) and a junction J.  A robot that left O1 to Er but faces the other
+    way sees O7's picture and J's ahead; P1's hangs beside El, so it proves nothing."""
+    import types
+
+    import networkx as nx
+
+    from agent.executor import _StopRule, behind_by_graph
+    g = nx.DiGraph()
+    g.add_node("O1", kind="office")
+    for n, doors in (("Er", ["O1"]), ("El", ["O1"]), ("P1", ["O5"]), ("P2", ["O7"]), ("N", ["O9"])):
+        g.add_node(n, kind="point", doors=doors)
+    g.add_node("J", kind="junction")
+    g.add_edge("O1", "Er", behavior="oor")
+    g.add_edge("O1", "El", behavior="ool")
+    for u, v in (("El", "P1"), ("P1", "P2"), ("P2", "J"), ("Er", "N")):
+        g.add_edge(u, v, behavior="cf")
+    assert behind_by_graph(g, "O1", "Er") == {"O7", "J"}
+    assert behind_by_graph(g, "O1", "El") == set()           # N is a door one step from Er: left out
+    ex = types.SimpleNamespace(graph=g, senses=types.SimpleNamespace(cols=10), picture_sides={}, map_prior=False)
+    rule = _StopRule(ex, [("Er", "cf", "N")], after="oor", origin="O1")
+    assert rule.behind == {"O7", "J"}
+    assert not _StopRule(ex, [("Er", "cf", "N")], after="oor").behind       # no origin known: no check
