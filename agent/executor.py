@@ -36,8 +36,9 @@ Behaviors do not know when to stop; perception does (paper §III-C), smoothed ov
 Trouble: an oo can leave its office the wrong way (1-2% of runs); then the cf after it sees, within
 WRONG_WAY_M, pictures of places that lie behind its start (:func:`behind_pictures`; on a graph
 without positions, or without the map prior, :func:`behind_by_graph`: the places a few cf steps on
-from the office's other entrance), turns round on the spot and starts the run afresh.  Every activation has a step limit; when the robot is stuck (the image stands still, or the
-bumper keeps hitting) it backs off and turns on the spot, at most MAX_RECOVERIES times, before the
+from the office's other entrance), turns round on the spot and starts the run afresh.  Every
+activation has a step limit; when the robot is stuck (the image stands still, or the bumper keeps
+hitting) it backs off and turns on the spot, at most MAX_RECOVERIES times, before the
 activation fails with "no progress".  A picture of a place that the run cannot be near, seen steadily,
 makes the executor re-localise at that place when an activation fails and, with ``replan``, plan again
 from there with :func:`agent.planner.plan_route` (beyond the paper; at most MAX_REPLANS times).  A

@@ -143,7 +143,7 @@ def navigation_view(plan: FloorPlan, boxes: np.ndarray, pose, place_type: str | 
 
 
 def _place_pose(plan: FloorPlan, boxes, rng, place_type: str, tries: int = 200):
-    from sim.kinematics import disc_free
+    from sim.kinematics import disc_free, wrap_angle
     inset = ROBOT_RADIUS + 0.1
     for _ in range(tries):
         if place_type == "office":
@@ -165,12 +165,12 @@ def _place_pose(plan: FloorPlan, boxes, rng, place_type: str, tries: int = 200):
             continue
         if not navigation_view(plan, boxes, (x, y, yaw), place_type):
             continue
-        return (float(x), float(y), float((yaw + math.pi) % (2 * math.pi) - math.pi))
+        return (float(x), float(y), float(wrap_angle(yaw)))
     return None
 
 
 def _landmark_pose(plan: FloorPlan, lm, rng, dist, max_angle_deg: float, jitter_deg: float, tries: int = 60):
-    from sim.kinematics import disc_free
+    from sim.kinematics import disc_free, wrap_angle
     nx_, ny_ = lm.normal
     tx, ty = -ny_, nx_
     k = lm.size / LANDMARK_SIZE
@@ -182,13 +182,13 @@ def _landmark_pose(plan: FloorPlan, lm, rng, dist, max_angle_deg: float, jitter_
         if plan.place_type_at(x, y) is None or not disc_free(plan, x, y):
             continue
         yaw = math.atan2(lm.y - y, lm.x - x) + math.radians(rng.uniform(-jitter_deg, jitter_deg))
-        return (float(x), float(y), float((yaw + math.pi) % (2 * math.pi) - math.pi))
+        return (float(x), float(y), float(wrap_angle(yaw)))
     return None
 
 
 def _passing_pose(plan: FloorPlan, lm, rng, off_wall=(0.4, 1.6), before=(1.0, 6.0), tries: int = 60):
     """A pose looking along the picture's wall towards it, as a robot driving past it looks."""
-    from sim.kinematics import disc_free
+    from sim.kinematics import disc_free, wrap_angle
     nx_, ny_ = lm.normal
     tx, ty = -ny_, nx_
     k = lm.size / LANDMARK_SIZE
@@ -199,7 +199,7 @@ def _passing_pose(plan: FloorPlan, lm, rng, off_wall=(0.4, 1.6), before=(1.0, 6.
         if plan.place_type_at(x, y) is None or not disc_free(plan, x, y):
             continue
         yaw = math.atan2(-s * ty, -s * tx) + rng.normal(0.0, math.radians(12))
-        return (float(x), float(y), float((yaw + math.pi) % (2 * math.pi) - math.pi))
+        return (float(x), float(y), float(wrap_angle(yaw)))
     return None
 
 

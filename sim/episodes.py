@@ -20,7 +20,7 @@ from agent.ground_truth import START_OFFSET, behavioral_graph
 from agent.vocabulary import BEHAVIORS, FAMILY_OF, SUBGOAL_OF, SUBGOALS, check_behavior
 from sim.expert import Rollout, run_expert
 from sim.floorplan import CORRIDOR_WIDTH, HALL_HALF, WALL_THICKNESS, Corridor, FloorPlan, Office
-from sim.kinematics import Pose, clearance
+from sim.kinematics import Pose, clearance, wrap_angle
 from sim.planner import plan_route
 from sim.robot import ROBOT_RADIUS
 from sim.spline import SmoothPath, smooth
@@ -58,10 +58,6 @@ def subgoal_one_hot(behavior: str) -> tuple[float, ...]:
 # ---------------------------------------------------------------------------------------------
 # geometry
 # ---------------------------------------------------------------------------------------------
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi
-
 
 def _along(c: Corridor, x: float, y: float) -> tuple[float, float]:
     """(s, lateral) of a world point in corridor ``c``'s frame (inverse of ``Corridor.point``)."""
@@ -120,7 +116,7 @@ def _office_start(plan: FloorPlan, office: Office, rng: np.random.Generator) -> 
 
 def _corridor_pose(c: Corridor, direction: str, s: float, lateral: float = 0.0, dheading: float = 0.0) -> Pose:
     x, y = c.point(s, lateral)
-    return (float(x), float(y), _wrap(c.heading(direction) + dheading))
+    return (float(x), float(y), wrap_angle(c.heading(direction) + dheading))
 
 
 def _jitter(rng: np.random.Generator) -> tuple[float, float]:
@@ -193,7 +189,7 @@ def _sample_turn(plan, g, edge, rng):
     a = g.nodes[edge[0]]
     arm = _arrival_corridor(plan, g, edge[0])
     s_a, _ = _along(arm, a["x"], a["y"])
-    arm_dir = "r" if abs(_wrap(arm.heading("r") - a["heading"])) < 0.1 else "l"
+    arm_dir = "r" if abs(wrap_angle(arm.heading("r") - a["heading"])) < 0.1 else "l"
     lat, dh = _jitter(rng)
     start = _corridor_pose(arm, arm_dir, s_a - _sign(arm_dir) * float(rng.uniform(0.0, 1.0)), lat, dh)
     c, direction, s_v = _node_corridor(plan, g, edge[1])
@@ -264,7 +260,7 @@ def _in_corridor(plan: FloorPlan, c: Corridor, direction: str, pose: Pose, s_ref
     if abs(lat) > HALF or not (c.s0 - HALF <= s <= c.s1 + HALF):
         return False
     progress = (s - s_ref) * _sign(direction)
-    return lo <= progress <= hi and abs(_wrap(th - c.heading(direction))) <= HEADING_TOL
+    return lo <= progress <= hi and abs(wrap_angle(th - c.heading(direction))) <= HEADING_TOL
 
 
 def _in_office(plan: FloorPlan, office: Office, pose: Pose) -> bool:

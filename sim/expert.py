@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sim.floorplan import FloorPlan
-from sim.kinematics import Command, Pose, integrate
+from sim.kinematics import Command, Pose, integrate, wrap_angle
 from sim.robot import CONTROL_DT, MAX_OMEGA, MAX_VX, MAX_VY
 from sim.spline import SmoothPath
 
@@ -28,10 +28,6 @@ K_HEADING = 2.5        # 1/s, heading gain (K * CONTROL_DT well below 1: no over
 DECEL = 0.8            # m/s^2 used to slow down for the goal
 POS_TOL = 0.1          # m: the goal position is reached
 HEADING_TOL = math.radians(6)   # rad: the goal heading is reached
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi
 
 
 class Expert:
@@ -66,7 +62,7 @@ class Expert:
             if self.goal_heading is None:
                 self.done = True
                 return (0.0, 0.0, 0.0)
-            err = _wrap(self.goal_heading - th)
+            err = wrap_angle(self.goal_heading - th)
             if abs(err) < HEADING_TOL:
                 self.done = True
                 return (0.0, 0.0, 0.0)
@@ -76,15 +72,15 @@ class Expert:
         # never more than FACE_LIMIT away from t, so that it never has to drive backwards
         t = float(p.heading[self._index_at(p.s[self.k] + FEED_AHEAD)]) if len(p.s) > 1 else th
         ahead = float(p.heading[self._index_at(p.s[self.k] + HEADING_AHEAD)]) if len(p.s) > 1 else th
-        face = t + _clip(_wrap(ahead - t), FACE_LIMIT)
-        travel_err = _wrap(t - th)
+        face = t + _clip(wrap_angle(ahead - t), FACE_LIMIT)
+        travel_err = wrap_angle(t - th)
         if abs(travel_err) > TURN_ENTER:
             self.turning = True
         elif abs(travel_err) < TURN_EXIT:
             self.turning = False
         if self.turning:
             return (0.0, 0.0, _clip(K_HEADING * travel_err, MAX_OMEGA))
-        err = _wrap(face - th)
+        err = wrap_angle(face - th)
         omega = _clip(K_HEADING * err, MAX_OMEGA)
 
         # feed-forward along t, feedback towards the closest route point: tracks the route itself,

@@ -31,7 +31,8 @@ def wall_boxes(plan: FloorPlan) -> np.ndarray:
     return _index(plan).boxes
 
 
-def _wrap(a: float) -> float:
+def wrap_angle(a: float) -> float:
+    """``a`` in radians, brought into [-pi, pi)."""
     return (a + math.pi) % (2 * math.pi) - math.pi
 
 
@@ -157,5 +158,5 @@ def integrate(plan: FloorPlan, pose: Pose, command: Command, dt: float) -> tuple
                 x, y = x + dx * lo, y + dy * lo
                 if abs(w) < 1e-9:   # a straight push stays blocked: skip the remaining substeps
                     break
-        th = _wrap(th + a)
+        th = wrap_angle(th + a)
     return (x, y, th), collided
