@@ -16,6 +16,11 @@ behavior (``oor``).  ``--json`` writes ``{"behaviors": {"cf": {"trials": 100, "s
 depend on ``--workers``.  ``--png-dir DIR`` draws each failed trial (map, trajectory, start and goal);
 ``--split val`` runs the same trials on validation buildings, to tune run-time settings without
 looking at the eval buildings.
+
+``io`` starts where the executor's ``cf`` hands over (``--io-starts handover``, the default:
+:data:`sim.episodes.IO_HANDOVER`, 0-2 m before the door, measured in val missions); ``--io-starts wide``
+is the training range (0.5 m past the door to 2.5 m before it), a stress test: from past the door, or
+2.5 m before it with another door nearer, one frame cannot say which door is meant.
 """
 from __future__ import annotations
 
@@ -41,6 +46,14 @@ BUILDINGS = 20      # eval buildings used (trials cycle over those that have the
 OFFICES = 16
 
 
+def _io_starts() -> dict[str, tuple[float, float]]:
+    from sim.episodes import IO_HANDOVER, IO_WIDE
+    return {"handover": IO_HANDOVER, "wide": IO_WIDE}
+
+
+IO_STARTS = ("handover", "wide")
+
+
 def register(subparsers) -> argparse.ArgumentParser:
     p = subparsers.add_parser(
         "behaviors", help="closed-loop success of the navigational behaviors on eval buildings (Table 2)",
@@ -60,6 +73,9 @@ def register(subparsers) -> argparse.ArgumentParser:
                    help="buildings: eval (default, the reported figures) or val (for tuning, never reported)")
     p.add_argument("--png-dir", default=None, metavar="DIR",
                    help="write a top-down PNG of each failed trial's trajectory here")
+    p.add_argument("--io-starts", default="handover", choices=tuple(IO_STARTS),
+                   help="io start range: handover (default; where the executor's cf hands over, 0-2 m before "
+                        "the door) or wide (the training range, 0.5 m past to 2.5 m before)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
     return p
@@ -95,10 +111,14 @@ def _plan(seed: int, offices: int):
 
 
 def trial_jobs(names: list[str], trials: int, seed: int, buildings: int, offices: int,
-               split: str = "eval") -> list[dict]:
+               split: str = "eval", io_starts: str = "handover") -> list[dict]:
     """Every trial as a plain dict (key, behavior, building seed, episode seed), in a fixed order;
-    ``split`` "val" gives the same trials on validation buildings (to tune run-time settings there)."""
+    ``split`` "val" gives the same trials on validation buildings (to tune run-time settings there);
+    ``io_starts`` names the io start range (:data:`IO_STARTS`)."""
     from sim.splits import building_seed
+    if io_starts not in IO_STARTS:
+        raise BehavenavError(f"unknown io start range {io_starts!r}; accepted: {' '.join(IO_STARTS)}")
+    window = list(_io_starts()[io_starts])
     jobs = []
     for name in names:
         members = _members(name)
@@ -113,7 +133,8 @@ def trial_jobs(names: list[str], trials: int, seed: int, buildings: int, offices
                                      f"{b!r} edge; use more --buildings")
             ss = np.random.SeedSequence([seed, BEHAVIORS.index(b), i])
             jobs.append({"key": name, "behavior": b, "index": i, "building": bseed,
-                         "episode_seed": int(ss.generate_state(1)[0] & 0x7FFFFFFF), "offices": offices})
+                         "episode_seed": int(ss.generate_state(1)[0] & 0x7FFFFFFF), "offices": offices,
+                         "io_window": window})
     return jobs
 
 
@@ -137,7 +158,8 @@ def run_trial(job: dict, weights: str | None) -> dict:
     from sim.episodes import sample_episode, success
     from sim.robot import CONTROL_DT, MAX_VX
     plan, graph, world = _world(job["building"], job["offices"])
-    ep = sample_episode(plan, job["behavior"], job["episode_seed"], graph)
+    ep = sample_episode(plan, job["behavior"], job["episode_seed"], graph,
+                        io_window=tuple(job.get("io_window", _io_starts()["handover"])))
     beh = load_behavior(job["behavior"], weights)
     beh.reset()
     dist = math.hypot(ep.goal[0] - ep.start[0], ep.goal[1] - ep.start[1])
@@ -212,7 +234,7 @@ def _group(args) -> list[dict]:
 
 def evaluate(names: list[str], trials: int, seed: int = 0, weights: str | None = None, workers: int = 1,
              buildings: int = BUILDINGS, offices: int = OFFICES, progress: bool = True,
-             split: str = "eval") -> dict:
+             split: str = "eval", io_starts: str = "handover") -> dict:
     """Run all trials; return ``{"behaviors": {name: {trials, success, ...}}, "trials": [...]}``."""
     from tqdm import tqdm
     from agent.behaviors import load_net
@@ -223,7 +245,7 @@ def evaluate(names: list[str], trials: int, seed: int = 0, weights: str | None =
     for fam in sorted({FAMILY_OF[b] for n in names for b in _members(n)}):
         load_net(fam, weights)            # a missing or bad weight file fails now, with its name
     t0 = time.perf_counter()
-    jobs = trial_jobs(names, trials, seed, buildings, offices, split)
+    jobs = trial_jobs(names, trials, seed, buildings, offices, split, io_starts)
     groups: dict[int, list[dict]] = {}
     for j in jobs:                          # one group per building: one World build each
         groups.setdefault(j["building"], []).append(j)
@@ -268,6 +290,7 @@ def evaluate(names: list[str], trials: int, seed: int = 0, weights: str | None =
                                             "success": sum(r["success"] for r in rs if r["behavior"] == b)}
                                         for b in _members(name)}}
     return {"behaviors": table, "seed": seed, "weights": weights or "shipped", "split": split,
+            "io_starts": {"name": io_starts, "metres_before_door": list(_io_starts()[io_starts])},
             "buildings": buildings, "offices": offices, "step_limit": f"{STEP_BASE} + {STEP_FACTOR} x straight-line steps",
             "seconds": round(time.perf_counter() - t0, 1), "trials": results}
 
@@ -286,9 +309,13 @@ def format_table(res: dict) -> str:
 def run(args: argparse.Namespace) -> int:
     names = _names(args.behavior)
     res = evaluate(names, args.trials, args.seed, args.weights, args.workers, args.buildings, args.offices,
-                   progress=not args.quiet, split=args.split)
+                   progress=not args.quiet, split=args.split, io_starts=args.io_starts)
     print(format_table(res))
-    print(f"({res['seconds']} s; {args.split} buildings, seed {args.seed}, weights {res['weights']})")
+    io = ""
+    if any(FAMILY_OF[b] == "io" for n in names for b in _members(n)):
+        lo, hi = res["io_starts"]["metres_before_door"]
+        io = f"; io starts {args.io_starts}: {lo:g} to {hi:g} m before the door"
+    print(f"({res['seconds']} s; {args.split} buildings, seed {args.seed}, weights {res['weights']}{io})")
     if args.png_dir:
         pngs = failure_pngs(res["trials"], args.png_dir)
         print(f"{len(pngs)} PNGs of failed trials in {args.png_dir}")

@@ -103,6 +103,7 @@ OO_MIN_M = 1.0                      # an office is left after at least this much
 OO_SETTLED = 0.35                   # rad/s: the turn onto the corridor is over when |omega| stays below
 TURN_TOL = math.radians(25)
 IO_TURN_TOL = math.radians(40)      # io ends only once it has turned (about 90 degrees) towards the door
+IO_STILL_STEPS, IO_STILL_SPEED = 10, 0.03   # ... or, in the office, once the net has stopped driving (m/s)
 UNEXPECTED_NEED = 5                 # frames (of the last 6) a picture of an unexpected place must be seen
 NO_PROGRESS_STEPS = 25              # this many steps with almost no image change: stuck
 BUMP_STEPS = 30                     # this many steps in a row against a wall: stuck
@@ -483,6 +484,7 @@ class _StopRule:
         self.left_office = False
         self.streak: float | None = None
         self.omegas: deque[float] = deque(maxlen=3)
+        self.still = 0
         self.last_column: int | None = None
         # the map's prior for a cf run: metres of own odometry to where it should end (None: unknown)
         self.aim: float | None = None
@@ -560,8 +562,14 @@ class _StopRule:
             turned = fam == "oio" or abs(odo.yaw - _turn_angle(self.behavior)) <= IO_TURN_TOL
             if self.onset is None and self._steady("office") and turned:
                 self.onset = odo.distance
-            if self.onset is not None and odo.distance - self.onset >= IO_AFTER_M:
+            if self.onset is None:
+                return None
+            # the net stops where it thinks it is inside: a short office would otherwise never give IO_AFTER_M
+            self.still = self.still + 1 if math.hypot(odo.last[0], odo.last[1]) < IO_STILL_SPEED else 0
+            if odo.distance - self.onset >= IO_AFTER_M:
                 return True, "pd office"
+            if self.still >= IO_STILL_STEPS:
+                return True, "pd office, stopped there"
             return None
         # ch*, cc*: the intended turn done, then out in the exit corridor
         want = _turn_angle(self.behavior)

@@ -2,7 +2,7 @@
 
     python benchmarks/explore_buildings.py --buildings 20 --offices 8 [--missions 5] [--json out.json]
 
-For each eval building (``sim.splits.building_seed("eval", i)``): explore from O1 with the learned
+For each eval building (``sim.splits.building_seed("eval", i)``; ``--split val`` for tuning): explore from O1 with the learned
 behaviors and perception (:func:`agent.cli_explore.explore_building`), then print edge precision and
 recall against the ground truth, activations, simulated control steps and wall time.  With
 ``--missions K``: K missions between random offices (same start poses for both) run with the vision
@@ -68,7 +68,9 @@ def main(argv=None) -> int:
     torch.set_num_threads(1)
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--buildings", type=int, default=20)
-    ap.add_argument("--first", type=int, default=0, help="index of the first eval building")
+    ap.add_argument("--first", type=int, default=0, help="index of the first building of the split")
+    ap.add_argument("--split", choices=("eval", "val"), default="eval",
+                    help="eval buildings (default, the reported figures) or val (for tuning)")
     ap.add_argument("--offices", type=int, default=8)
     ap.add_argument("--missions", type=int, default=0, help="missions per building on each graph (0: none)")
     ap.add_argument("--max-activations", type=int, default=None)
@@ -78,7 +80,7 @@ def main(argv=None) -> int:
     rows = []
     t0 = time.perf_counter()
     for i in tqdm(range(args.first, args.first + args.buildings), desc="explore", unit="building", file=sys.stderr):
-        seed = building_seed("eval", i)
+        seed = building_seed(args.split, i)
         s = explore_building(seed, args.offices, max_activations=args.max_activations, max_steps=args.max_steps)
         row = {k: s[k] for k in ("seed", "precision", "recall", "activations", "steps", "seconds", "stopped_by")}
         row.update(edges=s["edges"], untried=len(s["untried"]), failed=len(s["failed"]),
@@ -96,7 +98,7 @@ def main(argv=None) -> int:
     true = sum(r["edges"]["truth"] for r in rows)
     covered = sum(round((r["recall"] or 0) * r["edges"]["truth"]) for r in rows)
     summary = {
-        "buildings": len(rows), "offices": args.offices,
+        "buildings": len(rows), "split": args.split, "offices": args.offices,
         "precision": round(correct / learned, 4) if learned else None,
         "recall": round(covered / true, 4) if true else None,
         "mean_activations": round(statistics.mean(r["activations"] for r in rows), 1),

@@ -153,15 +153,21 @@ def _sample_cf(plan, g, edge, rng):
 #: past the door to more than 2.3 m before it, not just at the 0.5-2.0 m the first sampler covered.
 IO_PAST, IO_BEFORE = 0.5, 2.5
 IO_LATERAL, IO_HEADING = 0.4, math.radians(25)
+#: io starts *for evaluation*: (min, max) metres before the door, where today's executor hands over.  In
+#: the val missions 20x5 seed 0, 95 of 98 io activations started 0-2 m before the door with the map prior
+#: and 87 of 93 without it (median 1.0 m both ways; CF_DOOR_BEFORE_M aims there).  Training keeps the
+#: wide range above, and ``eval behaviors --io-starts wide`` still measures it.
+IO_HANDOVER = (0.0, 2.0)
+IO_WIDE = (-IO_PAST, IO_BEFORE)
 NEIGHBOUR_DOOR = 2.5   # m: another door this close along the same corridor makes an io edge "hard"
 FACING_DOOR = 0.6      # m: a door on the other side this close along the corridor faces the target's
 
 
-def _sample_io(plan, g, edge, rng):
+def _sample_io(plan, g, edge, rng, window=IO_WIDE):
     c, direction, s_u = _node_corridor(plan, g, edge[0])
     sign = _sign(direction)
     lo, hi = _s_range(c)
-    back = float(rng.uniform(-IO_PAST, IO_BEFORE))
+    back = float(rng.uniform(*window))
     s = min(max(s_u - sign * back, lo), hi)
     lat = float(rng.uniform(-IO_LATERAL, IO_LATERAL))
     dh = float(rng.uniform(-IO_HEADING, IO_HEADING))
@@ -207,11 +213,14 @@ def edges_of(graph: nx.DiGraph, behavior: str) -> list[tuple[str, str]]:
 
 
 def sample_episode(plan: FloorPlan, behavior: str, seed: int = 0, graph: nx.DiGraph | None = None,
-                   edge: tuple[str, str] | None = None, hard_edges: float = 1.0) -> Episode:
+                   edge: tuple[str, str] | None = None, hard_edges: float = 1.0,
+                   io_window: tuple[float, float] = IO_WIDE) -> Episode:
     """A random episode of ``behavior`` on ``plan`` (on ``edge`` if given, else on a random such edge).
 
     Edges are drawn uniformly; with ``hard_edges`` W > 1 (training data only: datagen ``--hard-edges``,
-    DAgger) an ``iol``/``ior`` edge weighs ``1 + (W - 1) * io_hardness`` instead of 1.
+    DAgger) an ``iol``/``ior`` edge weighs ``1 + (W - 1) * io_hardness`` instead of 1.  ``io_window``:
+    (min, max) metres before the door of an io start (default the wide training range; evaluation uses
+    :data:`IO_HANDOVER`).
 
     Same plan, behavior and seed: same episode.  ValueError for an unknown behavior (the message lists
     the vocabulary); BehavenavError when the plan has no edge of that behavior.
@@ -234,7 +243,15 @@ def sample_episode(plan: FloorPlan, behavior: str, seed: int = 0, graph: nx.DiGr
     elif tuple(edge) not in edges:
         raise BehavenavError(f"edge {edge!r} is not a {behavior!r} edge of this plan")
     # poses from their own stream: the same edge and seed give the same episode, chosen or drawn
-    start, goal = _SAMPLERS[FAMILY_OF[behavior]](plan, g, tuple(edge), np.random.default_rng(key + [1]))
+    rng = np.random.default_rng(key + [1])
+    if FAMILY_OF[behavior] == "io":
+        lo, hi = (float(v) for v in io_window)
+        if not -IO_PAST - 1.0 <= lo <= hi <= IO_BEFORE + 1.0:
+            raise BehavenavError(f"io_window must be (min, max) metres before the door with "
+                                 f"{-IO_PAST - 1.0} <= min <= max <= {IO_BEFORE + 1.0}, got {io_window!r}")
+        start, goal = _sample_io(plan, g, tuple(edge), rng, (lo, hi))
+    else:
+        start, goal = _SAMPLERS[FAMILY_OF[behavior]](plan, g, tuple(edge), rng)
     return Episode(behavior, (edge[0], edge[1]), start, goal, subgoal_one_hot(behavior), seed)
 
 

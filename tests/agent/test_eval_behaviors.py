@@ -64,6 +64,9 @@ def test_trials_cycle_over_a_familys_behaviors_on_eval_buildings():
     assert jobs == trial_jobs(["oo", "oor"], 4, 0, 2, 8)
     val = trial_jobs(["oo"], 4, 0, 2, 8, split="val")              # for tuning: other buildings
     assert all(split_of(j["building"]) == "val" for j in val)
+    from sim.episodes import IO_HANDOVER, IO_WIDE
+    assert trial_jobs(["io"], 2, 0, 2, 8)[0]["io_window"] == list(IO_HANDOVER)   # where cf hands over
+    assert trial_jobs(["io"], 2, 0, 2, 8, io_starts="wide")[0]["io_window"] == list(IO_WIDE)
 
 
 def test_table_lists_the_paper_figure():
@@ -74,5 +77,9 @@ def test_table_lists_the_paper_figure():
 def test_unknown_behavior_and_missing_weights(tmp_path, capsys):
     assert main(["eval", "behaviors", "--behavior", "zz", "--trials", "1", "--quiet"]) == 2
     assert "unknown behavior" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as e:                              # argparse: the choices are listed
+        main(["eval", "behaviors", "--behavior", "io", "--trials", "1", "--io-starts", "far", "--quiet"])
+    err = capsys.readouterr().err
+    assert e.value.code == 2 and "--io-starts" in err and "handover" in err and "wide" in err
     assert main(["eval", "behaviors", "--behavior", "io", "--trials", "1", "--weights", str(tmp_path), "--quiet"]) == 2
     assert str(tmp_path / "io.pt") in capsys.readouterr().err

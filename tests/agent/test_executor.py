@@ -250,3 +250,35 @@ def test_without_positions_the_places_behind_come_from_the_graph():
     rule = _StopRule(ex, [("Er", "cf", "N")], after="oor", origin="O1")
     assert rule.behind == {"O7", "J"}
     assert not _StopRule(ex, [("Er", "cf", "N")], after="oor").behind       # no origin known: no check
+
+
+
+def test_io_ends_in_the_office_after_driving_on_or_once_the_net_has_stopped():
+    """io is done once pd says office (turned towards the door) and the robot drove IO_AFTER_M on, or,
+    in a shallow office, stopped there for IO_STILL_STEPS; stopping in the corridor is not an arrival."""
+    import math
+    import types
+
+    import networkx as nx
+
+    from agent.executor import IO_AFTER_M, IO_STILL_STEPS, Odometry, Percept, _StopRule
+    g = nx.DiGraph()
+    g.add_node("E2", kind="point", doors=["O2"])
+    g.add_node("O2", kind="office")
+    g.add_edge("E2", "O2", behavior="iol")
+    ex = types.SimpleNamespace(graph=g, senses=types.SimpleNamespace(cols=10), picture_sides={}, map_prior=True)
+
+    def run(place_type: str, speeds: list[float]):
+        rule, odo = _StopRule(ex, [("E2", "iol", "O2")]), Odometry()
+        odo.yaw = math.pi / 2                                     # turned left, towards the door
+        for k, v in enumerate(speeds):
+            verdict = rule.update(Percept(place_type, None, 0.0, None), odo)
+            if verdict is not None:
+                return k, verdict[1]
+            odo.add(v, 0.0, 0.0)
+        return None
+    k, why = run("office", [0.5] * 100)                           # 5 cm a step
+    assert why == "pd office" and k * 0.05 == pytest.approx(IO_AFTER_M + 0.15, abs=0.11)
+    k, why = run("office", [0.5] * 8 + [0.0] * 40)              # 0.4 m in, then the net stops
+    assert why == "pd office, stopped there" and k == 8 + IO_STILL_STEPS
+    assert run("corridor", [0.5] * 8 + [0.0] * 40) is None

@@ -165,6 +165,25 @@ def test_io_starts_cover_where_the_executor_hands_over(worlds):
         pytest.fail("no io start past the door in 200 draws")
 
 
+def test_io_window_narrows_the_starts_to_where_the_executor_hands_over(worlds):
+    """Evaluation draws io starts from IO_HANDOVER (0-2 m before the door); the default stays the wide
+    training range, so training data do not change; a window outside the corridor's reach is an error."""
+    from sim.episodes import IO_HANDOVER, _along, _node_corridor, _sign
+    plan, g = worlds[0]
+    befores = []
+    for k in range(60):
+        b = ("iol", "ior")[k % 2]
+        ep = sample_episode(plan, b, k, g, io_window=IO_HANDOVER)
+        c, direction, s_u = _node_corridor(plan, g, ep.edge[0])
+        befores.append((s_u - _along(c, ep.start[0], ep.start[1])[0]) * _sign(direction))
+        assert ep.edge == sample_episode(plan, b, k, g).edge           # same edge, other start
+    assert IO_HANDOVER[0] - 1e-9 <= min(befores) and max(befores) <= IO_HANDOVER[1] + 1e-9
+    assert max(befores) - min(befores) > 1.0
+    assert sample_episode(plan, "cf", 2, g, io_window=IO_HANDOVER) == sample_episode(plan, "cf", 2, g)
+    with pytest.raises(BehavenavError, match="io_window must be"):
+        sample_episode(plan, "iol", 0, g, io_window=(2.0, 1.0))
+
+
 def test_hard_edges_oversample_io_edges_by_facing_or_neighbouring_doors(worlds):
     from sim.episodes import io_hardness
     plan, g = worlds[0]
