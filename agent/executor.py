@@ -485,6 +485,7 @@ class _StopRule:
         self.streak: float | None = None
         self.omegas: deque[float] = deque(maxlen=3)
         self.still = 0
+        self.saw_hall = False
         self.last_column: int | None = None
         # the map's prior for a cf run: metres of own odometry to where it should end (None: unknown)
         self.aim: float | None = None
@@ -560,15 +561,17 @@ class _StopRule:
                 self.left_office = self.streak is not None and odo.distance - self.streak >= OIO_CORRIDOR_M
                 return None
             turned = fam == "oio" or abs(odo.yaw - _turn_angle(self.behavior)) <= IO_TURN_TOL
+            self.saw_hall = self.saw_hall or self._steady("hall")
             if self.onset is None and self._steady("office") and turned:
                 self.onset = odo.distance
             if self.onset is None:
                 return None
             # the net stops where it thinks it is inside: a short office would otherwise never give IO_AFTER_M
+            # (but not after a steady hall: facing a hall's wall at arm's length, pd may say office)
             self.still = self.still + 1 if math.hypot(odo.last[0], odo.last[1]) < IO_STILL_SPEED else 0
             if odo.distance - self.onset >= IO_AFTER_M:
                 return True, "pd office"
-            if self.still >= IO_STILL_STEPS:
+            if self.still >= IO_STILL_STEPS and not self.saw_hall:
                 return True, "pd office, stopped there"
             return None
         # ch*, cc*: the intended turn done, then out in the exit corridor

@@ -268,11 +268,12 @@ def test_io_ends_in_the_office_after_driving_on_or_once_the_net_has_stopped():
     g.add_edge("E2", "O2", behavior="iol")
     ex = types.SimpleNamespace(graph=g, senses=types.SimpleNamespace(cols=10), picture_sides={}, map_prior=True)
 
-    def run(place_type: str, speeds: list[float]):
+    def run(place_type: str, speeds: list[float], first: str | None = None):
         rule, odo = _StopRule(ex, [("E2", "iol", "O2")]), Odometry()
         odo.yaw = math.pi / 2                                     # turned left, towards the door
         for k, v in enumerate(speeds):
-            verdict = rule.update(Percept(place_type, None, 0.0, None), odo)
+            seen = first if first is not None and k < 5 else place_type
+            verdict = rule.update(Percept(seen, None, 0.0, None), odo)
             if verdict is not None:
                 return k, verdict[1]
             odo.add(v, 0.0, 0.0)
@@ -282,3 +283,4 @@ def test_io_ends_in_the_office_after_driving_on_or_once_the_net_has_stopped():
     k, why = run("office", [0.5] * 8 + [0.0] * 40)              # 0.4 m in, then the net stops
     assert why == "pd office, stopped there" and k == 8 + IO_STILL_STEPS
     assert run("corridor", [0.5] * 8 + [0.0] * 40) is None
+    assert run("office", [0.5] * 8 + [0.0] * 40, first="hall") is None   # a hall's wall, not an office
