@@ -27,7 +27,10 @@ Behaviors do not know when to stop; perception does (paper §III-C), smoothed ov
   the view; a door nearer than the camera can show its picture (CF_SHORT_M) and a run that recognised
   nothing by CF_OVERSHOOT_M past the expected place end by odometry.  Where the run starts is known
   only roughly: past its first place by what the behavior before it typically leaves (CF_START_AHEAD_M;
-  unknown after a re-plan, then there is no prior);
+  unknown after a re-plan, then there is no prior).  A target door right beside the office just left
+  shows its picture only while the oo turns out of the door: if the target's picture was recognised
+  steadily then and last seen at the image side of its door, the cf stops after CF_CARRY_M (without
+  this, perception alone would follow the corridor to its end);
 * ``io``/``oio``: ``pd`` office steadily once the commanded turn towards the door is done (oio: after
   having been in the corridor), plus a little more travel so that the whole body is through the door;
 * ``ch``/``cc``: the commanded turn is done (integrated omega within a tolerance of the intended
@@ -79,6 +82,8 @@ CF_AHEAD_M = 2.0                    # picture on the wall ahead: metres after fi
 CF_EDGE_AFTER_M = 0.7               # metres on after the target's picture reached the image side ...
 CF_PAST_DOOR_M, CF_BEFORE_DOOR_M = 0.05, 1.8   # the same for an office picture past / before its door
 CF_JUNCTION_EXTRA_M = 1.8           # ... and this much more for a junction arrival (its node lies past its picture)
+CF_CARRY_M = {True: 0.0, False: 0.4, None: 0.2}   # ... after the oo saw it pass: picture past / before
+                                    # its door / not known (it leaves the view about 0.5 m ahead)
 CF_LOST_AFTER_M = 0.8               # metres on after a steadily seen target left the view without reaching the side
 LOST_OUTER = 0.3                    # ... "left the view" only if last seen in this outer fraction of the image width
 # the map's lengths (graph node x/y: the behavioral graph's metric hint, see corridor_metres) as a prior
@@ -276,6 +281,8 @@ class Executor:
             res.success = True
             return res
         todo, index, hurried = group_activations(plan), 0, False
+        self._seen: list[tuple[float, Percept]] = []      # (odometry m, percept) of the activation so far
+        self._odo = Odometry()
         after: str | None = None          # the behavior that ended where this activation starts
         origin: str | None = None         # ... and the place it started from
         while todo:
@@ -290,7 +297,8 @@ class Executor:
                 # oo hands over early when the next door is its own entrance's (io next) or the one beside it
                 hurried = FAMILY_OF[behavior] == "oo" and bool(todo) and (
                     FAMILY_OF[todo[0][0][1]] == "io" or self._next_door(todo[0]))
-                out = self._activation(group, hurry=hurried, after=after, origin=origin)
+                before = (self._seen, self._odo.distance) if after in ("ool", "oor") else None
+                out = self._activation(group, hurry=hurried, after=after, origin=origin, before=before)
             after, origin = (behavior, group[0][0]) if out.ok else (None, None)
             self.steps += out.steps
             end = ActivationEvent("end", index, behavior, list(group), steps=out.steps, ended_by=out.ended_by,
@@ -374,13 +382,14 @@ class Executor:
         return into_office and metres is not None and metres <= SHORT_HOP_M
 
     def _activation(self, group: list[Triplet], hurry: bool = False, after: str | None = None,
-                    origin: str | None = None) -> _Outcome:
+                    origin: str | None = None, before=None) -> _Outcome:
         behavior = group[0][1]
         fam = FAMILY_OF[behavior]
         beh = self._behavior(behavior)
         limit = STEP_LIMIT[fam] * (len(group) if fam == "cf" else 1)
-        stop = _StopRule(self, group, hurry, after, origin)
+        stop = _StopRule(self, group, hurry, after, origin, before)
         odo = Odometry()
+        self._seen, self._odo = [], odo        # what this activation sees, for the one after it
         still = bumps = recoveries = 0
         prev: np.ndarray | None = None
         obs = self.body.observe()
@@ -393,6 +402,7 @@ class Executor:
             if self.steps + odo.steps >= self.budget:
                 return _Outcome(False, "mission step budget spent", odo.steps)
             seen = self.senses.look(obs)
+            self._seen.append((odo.distance, seen))
             verdict = stop.update(seen, odo)
             if stop.wrong_way:
                 self._turn_around(odo, group[0][0])
@@ -449,8 +459,8 @@ class _StopRule:
     """When an activation is done, from smoothed percepts and own odometry (see the module docstring)."""
 
     def __init__(self, ex: Executor, group: list[Triplet], hurry: bool = False, after: str | None = None,
-                 origin: str | None = None) -> None:
-        g = ex.graph
+                 origin: str | None = None, before: tuple[list, float] | None = None) -> None:
+        g = self.graph = ex.graph
         self.hurry = hurry
         self.behavior = group[0][1]
         self.fam = FAMILY_OF[self.behavior]
@@ -502,6 +512,27 @@ class _StopRule:
             elif origin in g:          # the graph alone: what the run may show is never "behind"
                 self.behind = behind_by_graph(g, origin, group[0][0]) - self.expected
         self.wrong_way = False
+        if self.fam == "cf" and self.kind == "point" and before is not None:
+            self._carry(*before)
+
+    def _carry(self, log: list[tuple[float, Percept]], end: float) -> None:
+        """``log``: (odometry m, percept) of the oo that ended where this cf starts, ``end`` its final
+        odometry.  The target's picture seen steadily there and last at the image side of its own door
+        (left for an iol door): the door is beside the start, its picture will not come into view."""
+        hits = [(d, p) for d, p in log if p.landmark in self.targets]
+        if len(hits) < 2 * LM_NEED:
+            return
+        d, p = hits[-1]
+        side = next((b for _, v, b in self.graph.out_edges(self.target, data="behavior") if v == p.landmark), None)
+        if side not in ("iol", "ior") or p.column is None:
+            return
+        if not (p.column < EDGE_COLUMNS if side == "iol" else p.column >= self.cols - EDGE_COLUMNS):
+            return
+        self.seen_target, self.first_at = True, 0.0
+        past = None
+        if p.landmark in self.sides:
+            past = self.sides[p.landmark] * (1 if self.direction == "r" else -1) > 0
+        self._propose(max(0.0, CF_CARRY_M[past] - (end - d)), f"landmark {p.landmark} passed while leaving the office")
 
     def _set_prior(self, ahead: float) -> None:
         """``ahead``: metres from the robot to the run's last place along the corridor."""

@@ -284,3 +284,32 @@ def test_io_ends_in_the_office_after_driving_on_or_once_the_net_has_stopped():
     assert why == "pd office, stopped there" and k == 8 + IO_STILL_STEPS
     assert run("corridor", [0.5] * 8 + [0.0] * 40) is None
     assert run("office", [0.5] * 8 + [0.0] * 40, first="hall") is None   # a hall's wall, not an office
+
+
+def test_a_target_picture_that_passed_while_leaving_the_office_stops_the_cf_at_once():
+    """Without the map prior: the oo saw the target's picture steadily and last at the image side of its
+    door (right for an ior door), so the door is beside the start: the cf stops after CF_CARRY_M.  Seen
+    last on the other side (the oo turned the wrong way) or in mid-image, it does not count."""
+    import types
+
+    import networkx as nx
+
+    from agent.executor import CF_CARRY_M, Percept, _StopRule
+
+    def oo_log(column):     # O2's picture in mid-image, then at ``column`` for its last two frames
+        return [(0.1 * k, Percept("corridor", "O2", 9.0, 5 if k < 6 else column)) for k in range(8)] + \
+               [(0.9, Percept("corridor", None, 0.0, None))]
+    g = nx.DiGraph()
+    g.add_node("A", kind="point", direction="r")
+    g.add_node("E2", kind="point", direction="r", doors=["O2"])
+    g.add_node("O2", kind="office")
+    g.add_edge("A", "E2", behavior="cf")
+    g.add_edge("E2", "O2", behavior="ior")
+    ex = types.SimpleNamespace(graph=g, senses=types.SimpleNamespace(cols=10), picture_sides={}, map_prior=False)
+    near = _StopRule(ex, [("A", "cf", "E2")], after="oor", before=(oo_log(9), 1.0))
+    assert near.trigger == (pytest.approx(max(0.0, CF_CARRY_M[None] - 0.3)), "landmark O2 passed while leaving the office")
+    at, why = _drive(near, _nothing)
+    assert why.endswith("passed while leaving the office") and at <= CF_CARRY_M[None] + 0.05
+    for column in (0, 5):                       # left the view on the wrong side, or never reached the side
+        assert _StopRule(ex, [("A", "cf", "E2")], after="oor", before=(oo_log(column), 1.0)).trigger is None
+    assert _StopRule(ex, [("A", "cf", "E2")], after="oor").trigger is None     # nothing seen before
