@@ -28,11 +28,12 @@ Behaviors do not know when to stop; perception does (paper §III-C), smoothed ov
   nothing by CF_OVERSHOOT_M past the expected place end by odometry.  Where the run starts is known
   only roughly: past its first place by what the behavior before it typically leaves (CF_START_AHEAD_M;
   unknown after a re-plan, then there is no prior).  A target door right beside the office just left
-  shows its picture only while the oo turns out of the door: if the target's picture was recognised
-  steadily then and last seen at the image side of its door, the cf stops after CF_CARRY_M (without
-  this, perception alone would follow the corridor to its end);
+  (the first place on) shows its picture only while the oo turns out of the door: if the target's
+  picture was recognised steadily then and last seen at the image side of its door, the cf stops after
+  CF_CARRY_M (without this, perception alone would follow the corridor to its end);
 * ``io``/``oio``: ``pd`` office steadily once the commanded turn towards the door is done (oio: after
-  having been in the corridor), plus a little more travel so that the whole body is through the door;
+  having been in the corridor), plus a little more travel so that the whole body is through the door,
+  or the net stopping there (a shallow office; not after a steady "hall");
 * ``ch``/``cc``: the commanded turn is done (integrated omega within a tolerance of the intended
   turn) and the robot is out in the exit corridor (``pd`` corridor, enough travel).
 
@@ -382,7 +383,7 @@ class Executor:
         return into_office and metres is not None and metres <= SHORT_HOP_M
 
     def _activation(self, group: list[Triplet], hurry: bool = False, after: str | None = None,
-                    origin: str | None = None, before=None) -> _Outcome:
+                    origin: str | None = None, before: tuple[list, float] | None = None) -> _Outcome:
         behavior = group[0][1]
         fam = FAMILY_OF[behavior]
         beh = self._behavior(behavior)
@@ -512,8 +513,8 @@ class _StopRule:
             elif origin in g:          # the graph alone: what the run may show is never "behind"
                 self.behind = behind_by_graph(g, origin, group[0][0]) - self.expected
         self.wrong_way = False
-        if self.fam == "cf" and self.kind == "point" and before is not None:
-            self._carry(*before)
+        if self.fam == "cf" and self.kind == "point" and len(group) == 1 and before is not None:
+            self._carry(*before)          # only for the first place on: a farther one is seen from afar
 
     def _carry(self, log: list[tuple[float, Percept]], end: float) -> None:
         """``log``: (odometry m, percept) of the oo that ended where this cf starts, ``end`` its final

@@ -313,3 +313,6 @@ def test_a_target_picture_that_passed_while_leaving_the_office_stops_the_cf_at_o
     for column in (0, 5):                       # left the view on the wrong side, or never reached the side
         assert _StopRule(ex, [("A", "cf", "E2")], after="oor", before=(oo_log(column), 1.0)).trigger is None
     assert _StopRule(ex, [("A", "cf", "E2")], after="oor").trigger is None     # nothing seen before
+    g.add_node("B", kind="point", direction="r")              # two places on: seen from afar, not beside
+    g.add_edge("B", "A", behavior="cf")
+    assert _StopRule(ex, [("B", "cf", "A"), ("A", "cf", "E2")], after="oor", before=(oo_log(9), 1.0)).trigger is None
