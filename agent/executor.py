@@ -530,10 +530,8 @@ class _StopRule:
         if not (p.column < EDGE_COLUMNS if side == "iol" else p.column >= self.cols - EDGE_COLUMNS):
             return
         self.seen_target, self.first_at = True, 0.0
-        past = None
-        if p.landmark in self.sides:
-            past = self.sides[p.landmark] * (1 if self.direction == "r" else -1) > 0
-        self._propose(max(0.0, CF_CARRY_M[past] - (end - d)), f"landmark {p.landmark} passed while leaving the office")
+        self._propose(max(0.0, CF_CARRY_M[self._past_door(p.landmark)] - (end - d)),
+                      f"landmark {p.landmark} passed while leaving the office")
 
     def _set_prior(self, ahead: float) -> None:
         """``ahead``: metres from the robot to the run's last place along the corridor."""
@@ -621,10 +619,16 @@ class _StopRule:
     def _edge_after(self, picture: str) -> float:
         """Metres to go on once ``picture`` reached the image side: for an office picture, less when it
         hangs past its door (the door is already close) than before it (when the presenter said so)."""
-        if self.kind != "point" or picture not in self.sides:
+        past = self._past_door(picture) if self.kind == "point" else None
+        if past is None:
             return self.edge_after
-        past = self.sides[picture] * (1 if self.direction == "r" else -1) > 0
         return CF_PAST_DOOR_M if past else CF_BEFORE_DOOR_M
+
+    def _past_door(self, picture: str) -> bool | None:
+        """Whether office picture ``picture`` hangs past its door in this run's direction (None: not known)."""
+        if picture not in self.sides:
+            return None
+        return self.sides[picture] * (1 if self.direction == "r" else -1) > 0
 
     def _cf(self, seen: Percept, odo: Odometry) -> tuple[bool, str] | None:
         if self.kind == "hall":
