@@ -241,6 +241,16 @@ def behind_by_graph(graph: nx.DiGraph, office: str, start: str, hops: tuple[int,
     return out - marks(graph, start)
 
 
+def dead_end_behind(graph: nx.DiGraph, office: str | None, start: str) -> bool:
+    """Whether the other way out of ``office`` (its oo edge that does not lead to ``start``) ends at a
+    corridor's dead end with no place on it: a robot that left that way finds no picture, only a wall.
+    From the graph alone (no positions)."""
+    if office not in graph:
+        return False
+    twins = [v for _, v, b in graph.out_edges(office, data="behavior") if FAMILY_OF.get(b) == "oo" and v != start]
+    return bool(twins) and all(not any(c == "cf" for _, _, c in graph.out_edges(v, data="behavior")) for v in twins)
+
+
 def group_activations(plan: list[Triplet]) -> list[list[Triplet]]:
     """Runs of consecutive ``cf`` triplets are one activation; every other triplet is its own."""
     out: list[list[Triplet]] = []
@@ -426,6 +436,14 @@ class Executor:
             still = 0 if changed else still + 1
             bumps = bumps + 1 if fb.collided else 0
             if still >= NO_PROGRESS_STEPS or bumps >= BUMP_STEPS:
+                if stop.stuck_wrong_way():
+                    self._turn_around(odo, group[0][0], "at a dead end, no picture of the run recognised")
+                    stop.turned_around(odo, after)
+                    beh.reset()
+                    still = bumps = 0
+                    prev = None
+                    obs = self.body.observe()
+                    continue
                 if recoveries >= MAX_RECOVERIES:
                     return _Outcome(False, "no progress", odo.steps, relocalised=self._where(stop),
                                     recoveries=recoveries)
@@ -436,10 +454,10 @@ class Executor:
                 prev = None
                 obs = self.body.observe()
 
-    def _turn_around(self, odo: Odometry, place: str) -> None:
+    def _turn_around(self, odo: Odometry, place: str, why: str = "pictures of doors behind it ahead") -> None:
         """Half a turn on the spot (integrated yaw), after the oo before this cf turned the wrong way."""
         self.on_event(ActivationEvent("relocalised", self._index, place=place,
-                                      detail="facing the wrong way (pictures of doors behind it ahead); turning round"))
+                                      detail=f"facing the wrong way ({why}); turning round"))
         turned = 0.0
         while turned < math.pi:
             self.body.act(0.0, 0.0, TURN_AROUND_OMEGA)
@@ -513,6 +531,11 @@ class _StopRule:
             elif origin in g:          # the graph alone: what the run may show is never "behind"
                 self.behind = behind_by_graph(g, origin, group[0][0]) - self.expected
         self.wrong_way = False
+        # after oo: the office's other way out ends in a dead end with no place on it; stuck there before
+        # any picture of the run was recognised, the oo turned the wrong way (see dead_end_behind)
+        self.dead_end_behind = self.fam == "cf" and after in ("ool", "oor") and dead_end_behind(g, origin, group[0][0])
+        self.start_marks = marks(g, group[0][0])
+        self.run_pictures = 0              # frames that showed a picture of the run other than the start's
         if self.fam == "cf" and self.kind == "point" and len(group) == 1 and before is not None:
             self._carry(*before)          # only for the first place on: a farther one is seen from afar
 
@@ -542,6 +565,7 @@ class _StopRule:
         """The robot turned round after ``odo.distance`` metres the wrong way: it now stands that much
         plus the oo's usual overshoot before the run's first place; start the run afresh from there."""
         self.behind, self.wrong_way, self.trigger = set(), False, None
+        self.dead_end_behind = False
         self.recent.clear()
         self._forget_target()
         if self.metres is not None and after in CF_START_AHEAD_M:
@@ -562,9 +586,15 @@ class _StopRule:
         top = max(set(vals), key=vals.count)
         return top if vals.count(top) >= UNEXPECTED_NEED and top not in self.expected else None
 
+    def stuck_wrong_way(self) -> bool:
+        """Stuck at what can only be the dead end behind the office just left: the oo turned the wrong way."""
+        return self.dead_end_behind and not self.seen_target and self.run_pictures < LM_NEED
+
     def update(self, seen: Percept, odo: Odometry) -> tuple[bool, str] | None:
         self.types.append(seen.place_type)
         self.recent.append(seen.landmark)
+        if seen.landmark is not None and seen.landmark in self.expected and seen.landmark not in self.start_marks:
+            self.run_pictures += 1
         fam = self.fam
         if fam == "cf":
             return self._cf(seen, odo)

@@ -252,6 +252,46 @@ def test_without_positions_the_places_behind_come_from_the_graph():
     assert not _StopRule(ex, [("Er", "cf", "N")], after="oor").behind       # no origin known: no check
 
 
+def test_stuck_at_the_dead_end_behind_the_office_just_left_means_the_oo_turned_the_wrong_way():
+    """O1's left way out (El) ends at a dead end with no place on it; the cf from Er, stuck before
+    recognising any picture of its run, must have gone that way.  Not once a picture of the run was seen,
+    not when both ways go on, not after any other behavior."""
+    import types
+
+    import networkx as nx
+
+    from agent.executor import LM_NEED, Odometry, Percept, _StopRule, dead_end_behind
+    g = nx.DiGraph()
+    g.add_node("O1", kind="office")
+    for n, doors in (("Er", ["O1"]), ("El", ["O1"]), ("N", ["O9"]), ("M", ["O8"])):
+        g.add_node(n, kind="point", doors=doors)
+    g.add_node("O9", kind="office")
+    g.add_edge("O1", "Er", behavior="oor")
+    g.add_edge("O1", "El", behavior="ool")
+    g.add_edge("Er", "N", behavior="cf")
+    g.add_edge("N", "O9", behavior="ior")
+    g.add_edge("M", "El", behavior="cf")       # the way back from the dead end passes El: no cf out of El
+    assert dead_end_behind(g, "O1", "Er") and not dead_end_behind(g, "O1", "El")
+    ex = types.SimpleNamespace(graph=g, senses=types.SimpleNamespace(cols=10), picture_sides={}, map_prior=False)
+
+    def rule(after="oor"):
+        return _StopRule(ex, [("Er", "cf", "N")], after=after, origin="O1")
+    odo = Odometry()
+    r = rule()
+    for _ in range(10):                        # the own office's picture proves nothing
+        r.update(Percept("corridor", "O1", 9.0, 5), odo)
+    assert r.stuck_wrong_way()
+    r.turned_around(odo, "oor")
+    assert not r.stuck_wrong_way()             # once per run
+    r = rule()
+    for _ in range(LM_NEED):                   # the target's picture seen: it went the right way
+        r.update(Percept("corridor", "O9", 9.0, 5), odo)
+    assert not r.stuck_wrong_way()
+    assert not rule(after="chl").stuck_wrong_way()
+    g.add_edge("El", "M", behavior="cf")       # both ways go on
+    assert not rule().stuck_wrong_way()
+
+
 
 def test_io_ends_in_the_office_after_driving_on_or_once_the_net_has_stopped():
     """io is done once pd says office (turned towards the door) and the robot drove IO_AFTER_M on, or,
