@@ -509,6 +509,7 @@ class _StopRule:
         self.edge_after = CF_EDGE_AFTER_M + (CF_JUNCTION_EXTRA_M if self.kind == "junction" else 0.0)
         self.first_at: float | None = None
         self.lost = 0
+        self.swaps = 0                     # frames since the target was lost that show another picture where it was
         self.onset: float | None = None
         self.left_office = False
         self.streak: float | None = None
@@ -694,6 +695,15 @@ class _StopRule:
             if hit and at_edge and steady:
                 self._propose(odo.distance + self._edge_after(seen.landmark), f"landmark {seen.landmark} at the image side")
             self.lost = 0 if hit else self.lost + 1
+            if hit:
+                self.swaps = 0
+            elif (seen.landmark is not None and seen.column is not None and self.last_column is not None
+                  and abs(seen.column - self.last_column) <= 1):
+                self.swaps += 1
+                if self.swaps >= LM_NEED:
+                    # another place's picture just where the target's was: it was that one, misrecognised
+                    self._forget_target()
+                    return None
             if self.trigger is None and self.lost >= LOST_FRAMES:
                 outer = self.last_column is not None and min(self.last_column, self.cols - 1 - self.last_column) < LOST_OUTER * self.cols
                 if outer:
@@ -714,5 +724,5 @@ class _StopRule:
 
     def _forget_target(self) -> None:
         """Wait for the target's picture to be recognised steadily again (from scratch)."""
-        self.seen_target, self.lost = False, 0
+        self.seen_target, self.lost, self.swaps = False, 0, 0
         self.hits.clear()

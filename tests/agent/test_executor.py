@@ -210,6 +210,25 @@ def test_a_recognition_drop_out_in_mid_image_is_not_the_picture_leaving_the_view
     assert why == "landmark left the view" and 1.5 < at < 2.6
 
 
+def test_another_picture_just_where_the_target_was_means_the_target_was_misrecognised():
+    """O2 seen for a few frames at column 2, then O7 at the same place: that was O7's picture all along
+    (a design confusion), so the run goes on; the same O2 frames followed by nothing left the view."""
+    from agent.executor import Percept
+
+    def swapped(d):
+        if 1.0 <= d < 1.3:
+            return Percept("corridor", "O2", 9.0, 2)
+        if 1.3 <= d < 2.0:
+            return Percept("corridor", "O7", 9.0, 2 if d < 1.6 else 1)
+        return _nothing(d)
+
+    def gone(d):
+        return Percept("corridor", "O2", 9.0, 2) if 1.0 <= d < 1.3 else _nothing(d)
+    assert _drive(_toy_rule(10.0, None), swapped) is None
+    at, why = _drive(_toy_rule(10.0, None), gone)
+    assert why == "landmark left the view"
+
+
 def test_pictures_of_doors_behind_the_start_seen_ahead_after_oo_mean_the_robot_faces_the_wrong_way():
     from agent.executor import Odometry, Percept
     rule = _toy_rule(10.0, "ool")
