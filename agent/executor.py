@@ -24,7 +24,8 @@ Behaviors do not know when to stop; perception does (paper §III-C), smoothed ov
   :func:`corridor_metres`) and own odometry are a prior, not the switch: a picture trigger that would
   stop more than CF_EARLY_M before the expected place is ignored (a neighbour's view of the picture, a
   false recognition); a target "lost" in mid-image is a recognition drop-out, not the picture leaving
-  the view; a door nearer than the camera can show its picture (CF_SHORT_M) and a run that recognised
+  the view, and one replaced by another place's picture at the same image column was that picture,
+  misrecognised (a design confusion); a door nearer than the camera can show its picture (CF_SHORT_M) and a run that recognised
   nothing by CF_OVERSHOOT_M past the expected place end by odometry.  Where the run starts is known
   only roughly: past its first place by what the behavior before it typically leaves (CF_START_AHEAD_M;
   unknown after a re-plan, then there is no prior).  A target door right beside the office just left
@@ -40,7 +41,9 @@ Behaviors do not know when to stop; perception does (paper §III-C), smoothed ov
 Trouble: an oo can leave its office the wrong way (1-2% of runs); then the cf after it sees, within
 WRONG_WAY_M, pictures of places that lie behind its start (:func:`behind_pictures`; on a graph
 without positions, or without the map prior, :func:`behind_by_graph`: the places a few cf steps on
-from the office's other entrance), turns round on the spot and starts the run afresh.  Every
+from the office's other entrance), turns round on the spot and starts the run afresh.  Where that
+other way is a dead end with no place on it (:func:`dead_end_behind`), no picture shows the mistake:
+a cf stuck before it recognised any picture of its run turns round likewise.  Every
 activation has a step limit; when the robot is stuck (the image stands still, or the bumper keeps
 hitting) it backs off and turns on the spot, at most MAX_RECOVERIES times, before the
 activation fails with "no progress".  A picture of a place that the run cannot be near, seen steadily,
