@@ -419,11 +419,7 @@ class Executor:
             self._seen.append((odo.distance, seen))
             verdict = stop.update(seen, odo)
             if stop.wrong_way:
-                self._turn_around(odo, group[0][0])
-                stop.turned_around(odo, after)
-                beh.reset()
-                prev = None
-                obs = self.body.observe()
+                obs, prev = self._turn_round_and_restart(odo, stop, beh, group, after), None
                 continue
             if verdict is not None:
                 ok, why = verdict
@@ -440,12 +436,9 @@ class Executor:
             bumps = bumps + 1 if fb.collided else 0
             if still >= NO_PROGRESS_STEPS or bumps >= BUMP_STEPS:
                 if stop.stuck_wrong_way():
-                    self._turn_around(odo, group[0][0], "at a dead end, no picture of the run recognised")
-                    stop.turned_around(odo, after)
-                    beh.reset()
+                    obs, prev = self._turn_round_and_restart(odo, stop, beh, group, after,
+                                                             "at a dead end, no picture of the run recognised"), None
                     still = bumps = 0
-                    prev = None
-                    obs = self.body.observe()
                     continue
                 if recoveries >= MAX_RECOVERIES:
                     return _Outcome(False, "no progress", odo.steps, relocalised=self._where(stop),
@@ -457,7 +450,16 @@ class Executor:
                 prev = None
                 obs = self.body.observe()
 
-    def _turn_around(self, odo: Odometry, place: str, why: str = "pictures of doors behind it ahead") -> None:
+    def _turn_round_and_restart(self, odo: Odometry, stop: "_StopRule", beh, group: list[Triplet], after: str | None,
+                                why: str = "pictures of doors behind it ahead") -> Observation:
+        """The oo before this cf left the wrong way: turn round, start the run and the behavior afresh;
+        the first frame from there."""
+        self._turn_around(odo, group[0][0], why)
+        stop.turned_around(odo, after)
+        beh.reset()
+        return self.body.observe()
+
+    def _turn_around(self, odo: Odometry, place: str, why: str) -> None:
         """Half a turn on the spot (integrated yaw), after the oo before this cf turned the wrong way."""
         self.on_event(ActivationEvent("relocalised", self._index, place=place,
                                       detail=f"facing the wrong way ({why}); turning round"))
@@ -597,7 +599,7 @@ class _StopRule:
     def update(self, seen: Percept, odo: Odometry) -> tuple[bool, str] | None:
         self.types.append(seen.place_type)
         self.recent.append(seen.landmark)
-        if seen.landmark is not None and seen.landmark in self.expected and seen.landmark not in self.start_marks:
+        if self.dead_end_behind and seen.landmark in self.expected and seen.landmark not in self.start_marks:
             self.run_pictures += 1
         fam = self.fam
         if fam == "cf":
