@@ -43,7 +43,11 @@ WRONG_WAY_M, pictures of places that lie behind its start (:func:`behind_picture
 without positions, or without the map prior, :func:`behind_by_graph`: the places a few cf steps on
 from the office's other entrance), turns round on the spot and starts the run afresh.  Where that
 other way is a dead end with no place on it (:func:`dead_end_behind`), no picture shows the mistake:
-a cf stuck before it recognised any picture of its run turns round likewise.  Every
+a cf stuck before it recognised any picture of its run turns round likewise.  A cf run that drove
+past its target entrance without recognising the target's picture (stuck at the dead end past it,
+or out in the hall at the corridor's end; from the graph alone, see :func:`corridor_end`) turns
+round there and goes back to the same doors travelled the other way (:func:`run_back_to`), entering
+the office from the other side.  Every
 activation has a step limit; when the robot is stuck (the image stands still, or the bumper keeps
 hitting) it backs off and turns on the spot, at most MAX_RECOVERIES times, before the
 activation fails with "no progress".  A picture of a place that the run cannot be near, seen steadily,
@@ -105,6 +109,8 @@ BEHIND_M = 2.5                      # ... (more than this behind it along the co
 BEHIND_LATERAL_M = 1.5             # ... and within this of its line (a corridor is 2 m wide)
 BEHIND_HOPS = (2, 4)               # without positions: cf steps from the office's other entrance (behind_by_graph)
 TURN_AROUND_OMEGA = 1.2             # rad/s on the spot, for pi of integrated yaw
+OVERSHOOT_MIN_M = 2.0               # a run stuck before this much travel has not driven past anything
+MAX_OVERSHOOTS = 2                  # turns round after driving past the target's door, per mission
 LOST_FRAMES = 3                     # a steadily seen target gone for this many frames: it left the view
 OO_AFTER_M, IO_AFTER_M, TURN_AFTER_M = 1.0, 0.9, 1.0
 OIO_CORRIDOR_M = 0.6                # oio: metres driven while pd says corridor before the far office counts
@@ -183,6 +189,7 @@ class _Outcome:
     relocalised: tuple[str, str] | None = None   # (graph place, why) perception puts the robot at instead
     stopped: bool = False
     recoveries: int = 0
+    overshot: bool = False                        # drove past the target and turned round (see Executor._back_to)
 
 
 def last_omega(odo: Odometry) -> float:
@@ -244,14 +251,74 @@ def behind_by_graph(graph: nx.DiGraph, office: str, start: str, hops: tuple[int,
     return out - marks(graph, start)
 
 
+def cf_chain(graph: nx.DiGraph, node: str) -> list[str]:
+    """The places met following ``cf`` edges on from ``node`` (not itself) to the corridor's end, in
+    order; empty when ``node`` has no cf edge out; a cycle (possible only in hand-made graphs) stops it."""
+    out: list[str] = []
+    here = node
+    while True:
+        nxt = [v for _, v, b in graph.out_edges(here, data="behavior") if b == "cf"]
+        if not nxt or nxt[0] in out or nxt[0] == node:
+            return out
+        here = nxt[0]
+        out.append(here)
+
+
+def corridor_end(graph: nx.DiGraph, node: str) -> str | None:
+    """How the corridor ends past ``node`` in its direction of travel: "dead end" (the last place on
+    is a corridor point: nothing but a wall after it), "hall" or "junction" (the kind of the last
+    place), None for a cycle."""
+    chain = cf_chain(graph, node)
+    last = chain[-1] if chain else node
+    if any(b == "cf" for _, _, b in graph.out_edges(last, data="behavior")):
+        return None
+    kind = graph.nodes[last].get("kind")
+    return "dead end" if kind == "point" else kind
+
+
 def dead_end_behind(graph: nx.DiGraph, office: str | None, start: str) -> bool:
     """Whether the other way out of ``office`` (its oo edge that does not lead to ``start``) ends at a
-    corridor's dead end with no place on it: a robot that left that way finds no picture, only a wall.
-    From the graph alone (no positions)."""
+    corridor's dead end: a robot that left that way meets at most the doors on that stretch, then a
+    wall.  From the graph alone (no positions)."""
+    ways = wrong_ways(graph, office, start)
+    return bool(ways) and all(corridor_end(graph, v) == "dead end" for v in ways)
+
+
+def wrong_ways(graph: nx.DiGraph, office: str | None, start: str) -> list[str]:
+    """The entrances that the other ways out of ``office`` lead to (its oo edges not to ``start``)."""
     if office not in graph:
-        return False
-    twins = [v for _, v, b in graph.out_edges(office, data="behavior") if FAMILY_OF.get(b) == "oo" and v != start]
-    return bool(twins) and all(not any(c == "cf" for _, _, c in graph.out_edges(v, data="behavior")) for v in twins)
+        return []
+    return [v for _, v, b in graph.out_edges(office, data="behavior") if FAMILY_OF.get(b) == "oo" and v != start]
+
+
+def twin(graph: nx.DiGraph, node: str) -> str | None:
+    """The same entrance for travel the other way along its corridor (same corridor and doors, the
+    other direction), or None (not an entrance, or a graph without corridors, e.g. a learned one)."""
+    a = graph.nodes[node]
+    doors = set(a.get("doors") or [])
+    if a.get("kind") != "point" or not doors or a.get("corridor") is None:
+        return None
+    return next((n for n, b in graph.nodes(data=True)
+                 if b.get("kind") == "point" and b.get("corridor") == a["corridor"]
+                 and b.get("direction") != a.get("direction") and set(b.get("doors") or []) == doors), None)
+
+
+def run_back_to(graph: nx.DiGraph, node: str) -> list[Triplet] | None:
+    """After overshooting entrance ``node`` to the corridor's end and turning round there: the cf run
+    from the first place of the other direction to ``node``'s twin (a one-triplet ``<T | cf | T>``
+    when the twin is that first place itself), or None when it has no twin."""
+    back = twin(graph, node)
+    if back is None:
+        return None
+    path = [back]
+    while True:
+        prev = [u for u, _, b in graph.in_edges(path[0], data="behavior") if b == "cf"]
+        if not prev or prev[0] in path:
+            break
+        path.insert(0, prev[0])
+    if len(path) == 1:
+        return [(back, "cf", back)]
+    return [(u, "cf", v) for u, v in zip(path, path[1:])]
 
 
 def group_activations(plan: list[Triplet]) -> list[list[Triplet]]:
@@ -273,7 +340,7 @@ class Executor:
                  pd: PlaceDetector | None = None, on_event: OnEvent | None = None,
                  should_stop: Callable[[], bool] | None = None, replan: bool = True,
                  max_steps: int | None = None, picture_sides: dict[str, int] | None = None,
-                 map_prior: bool = True) -> None:
+                 map_prior: bool = True, overshoot: bool = True) -> None:
         self.body, self.graph, self.memory = body, graph, memory
         self.picture_sides = dict(picture_sides or {})
         self.weights = weights
@@ -282,6 +349,7 @@ class Executor:
         self.should_stop = should_stop or (lambda: False)
         self.replan = replan
         self.map_prior = map_prior        # use the graph's lengths and positions (cf prior, wrong-way check, next door)
+        self.overshoot = overshoot        # turn round after driving past the target's door (see _back_to)
         self.budget = MISSION_STEP_BUDGET if max_steps is None else int(max_steps)
         self.steps = 0
         self._index = 0
@@ -294,7 +362,7 @@ class Executor:
         if not plan:
             res.success = True
             return res
-        todo, index, hurried = group_activations(plan), 0, False
+        todo, index, hurried, overshoots = group_activations(plan), 0, False, 0
         self._seen: list[tuple[float, Percept]] = []      # (odometry m, percept) of the activation so far
         self._odo = Odometry()
         after: str | None = None          # the behavior that ended where this activation starts
@@ -327,6 +395,12 @@ class Executor:
                 res.executed += group
                 res.believed_place = group[-1][2]
                 continue
+            if out.overshot and overshoots < MAX_OVERSHOOTS:
+                back = self._back_to(group, todo, index)
+                if back is not None:
+                    overshoots += 1
+                    todo, after, origin = back, None, None
+                    continue
             if out.relocalised is not None and self.replan and res.replans < MAX_REPLANS:
                 new = self._replan(*out.relocalised, goal, index)
                 if new is not None:
@@ -358,6 +432,24 @@ class Executor:
             return None
         self.on_event(ActivationEvent("replan", index, place=here,
                                       detail=" ".join(format_triplet(t) for t in new) or "(already there)"))
+        return new
+
+    def _back_to(self, group: list[Triplet], todo: list[list[Triplet]], index: int) -> list[list[Triplet]] | None:
+        """The cf ``group`` drove past its target entrance T to the corridor's end and turned round there:
+        the rest of the plan from there, a cf run back to T's twin (the same doors, travelled the other
+        way) and the io into the office the plan entered from T, now on the other side.  None when the
+        plan does not enter an office from T or T has no twin."""
+        target = group[-1][2]
+        if not todo or todo[0][0][0] != target or FAMILY_OF[todo[0][0][1]] != "io":
+            return None
+        office = todo[0][0][2]
+        run = run_back_to(self.graph, target)
+        if run is None or not self.graph.has_edge(run[-1][2], office):
+            return None
+        enter = (run[-1][2], self.graph.edges[run[-1][2], office]["behavior"], office)
+        new = [run, [enter]] + todo[1:]
+        self.on_event(ActivationEvent("replan", index, place=run[0][0],
+                                      detail=" ".join(format_triplet(t) for g in new for t in g)))
         return new
 
     def _where(self, stop: "_StopRule") -> tuple[str, str] | None:
@@ -421,6 +513,8 @@ class Executor:
             if stop.wrong_way:
                 obs, prev = self._turn_round_and_restart(odo, stop, beh, group, after), None
                 continue
+            if stop.overshot:
+                return self._overshot(odo, group, "in the hall at the corridor's end")
             if verdict is not None:
                 ok, why = verdict
                 return _Outcome(ok, why, odo.steps, relocalised=None if ok else self._where(stop),
@@ -440,6 +534,8 @@ class Executor:
                                                              "at a dead end, no picture of the run recognised"), None
                     still = bumps = 0
                     continue
+                if stop.stuck_overshot(odo):
+                    return self._overshot(odo, group, "at the dead end")
                 if recoveries >= MAX_RECOVERIES:
                     return _Outcome(False, "no progress", odo.steps, relocalised=self._where(stop),
                                     recoveries=recoveries)
@@ -459,10 +555,19 @@ class Executor:
         beh.reset()
         return self.body.observe()
 
-    def _turn_around(self, odo: Odometry, place: str, why: str) -> None:
-        """Half a turn on the spot (integrated yaw), after the oo before this cf turned the wrong way."""
+    def _overshot(self, odo: Odometry, group: list[Triplet], where: str) -> _Outcome:
+        """The run passed its target's door without recognising its picture: turn round (the executor
+        goes back, see _back_to)."""
+        target = group[-1][2]
+        self._turn_around(odo, target, f"{where}, {target}'s picture not recognised on the way",
+                          "drove past it")
+        return _Outcome(False, f"drove past {target} ({where})", odo.steps, overshot=True)
+
+    def _turn_around(self, odo: Odometry, place: str, why: str, what: str = "facing the wrong way") -> None:
+        """Half a turn on the spot (integrated yaw), after the oo before this cf turned the wrong way
+        (or the run drove past its target)."""
         self.on_event(ActivationEvent("relocalised", self._index, place=place,
-                                      detail=f"facing the wrong way ({why}); turning round"))
+                                      detail=f"{what} ({why}); turning round"))
         turned = 0.0
         while turned < math.pi:
             self.body.act(0.0, 0.0, TURN_AROUND_OMEGA)
@@ -541,7 +646,19 @@ class _StopRule:
         # any picture of the run was recognised, the oo turned the wrong way (see dead_end_behind)
         self.dead_end_behind = self.fam == "cf" and after in ("ool", "oor") and dead_end_behind(g, origin, group[0][0])
         self.start_marks = marks(g, group[0][0])
-        self.run_pictures = 0              # frames that showed a picture of the run other than the start's
+        wrong: set[str] = set()            # pictures on the stretch to that dead end
+        if self.dead_end_behind:
+            for v in wrong_ways(g, origin, group[0][0]):
+                wrong |= set().union(*(marks(g, n) for n in [v, *cf_chain(g, v)]))
+        # overshoot: a run to an entrance that goes on past it to a dead end or a hall without having
+        # recognised the target's picture drove past it (see Executor._back_to)
+        on = [n for t in group for n in t[::2]] + (cf_chain(g, self.target) if self.fam == "cf" else [])
+        self.run_marks = set().union(*(marks(g, n) for n in on)) - self.start_marks - wrong
+        self.run_pictures = 0              # frames that showed a picture of the run (not the start's, not the wrong way's)
+        end = corridor_end(g, self.target) if self.fam == "cf" and self.kind == "point" else None
+        self.overshoot = end if end in ("dead end", "hall") and ex.overshoot and twin(g, self.target) else None
+        self.corridor_seen = False
+        self.overshot = False
         if self.fam == "cf" and self.kind == "point" and len(group) == 1 and before is not None:
             self._carry(*before)          # only for the first place on: a farther one is seen from afar
 
@@ -596,10 +713,16 @@ class _StopRule:
         """Stuck at what can only be the dead end behind the office just left: the oo turned the wrong way."""
         return self.dead_end_behind and not self.seen_target and self.run_pictures < LM_NEED
 
+    def stuck_overshot(self, odo: Odometry) -> bool:
+        """Stuck, after OVERSHOOT_MIN_M of travel, at the dead end past the target, whose picture was
+        never recognised (not the dead end behind the office just left: see stuck_wrong_way)."""
+        return (self.overshoot == "dead end" and not self.seen_target and odo.distance >= OVERSHOOT_MIN_M
+                and not self.stuck_wrong_way())
+
     def update(self, seen: Percept, odo: Odometry) -> tuple[bool, str] | None:
         self.types.append(seen.place_type)
         self.recent.append(seen.landmark)
-        if self.dead_end_behind and seen.landmark in self.expected and seen.landmark not in self.start_marks:
+        if seen.landmark in self.run_marks:
             self.run_pictures += 1
         fam = self.fam
         if fam == "cf":
@@ -671,6 +794,12 @@ class _StopRule:
             if self._steady("hall") or sum(t == "hall" for t in list(self.types)[-3:]) >= 3:
                 return True, "pd hall"
             return None
+        if self.overshoot == "hall" and not self.seen_target:
+            # out of the corridor into the hall at its end: the target's door lies behind
+            self.corridor_seen = self.corridor_seen or self._steady("corridor")
+            if self.corridor_seen and self._steady("hall"):
+                self.overshot = True
+                return None
         if self.aim is not None:
             # the map's prior: a door nearer than the camera can show its picture, or nothing recognised
             # well past where the run should end (a missed picture): stop by odometry

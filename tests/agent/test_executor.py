@@ -153,7 +153,7 @@ def _toy_rule(door_x: float, after: str | None, map_prior: bool = True):
     g.add_node("O2", kind="office")
     g.add_edge("A", "E2", behavior="cf")
     g.add_edge("E2", "O2", behavior="iol")
-    ex = types.SimpleNamespace(graph=g, senses=types.SimpleNamespace(cols=10), picture_sides={}, map_prior=map_prior)
+    ex = types.SimpleNamespace(graph=g, senses=types.SimpleNamespace(cols=10), picture_sides={}, map_prior=map_prior, overshoot=True)
     return _StopRule(ex, [("A", "cf", "E2")], after=after)
 
 
@@ -265,7 +265,7 @@ def test_without_positions_the_places_behind_come_from_the_graph():
         g.add_edge(u, v, behavior="cf")
     assert behind_by_graph(g, "O1", "Er") == {"O7", "J"}
     assert behind_by_graph(g, "O1", "El") == set()           # N is a door one step from Er: left out
-    ex = types.SimpleNamespace(graph=g, senses=types.SimpleNamespace(cols=10), picture_sides={}, map_prior=False)
+    ex = types.SimpleNamespace(graph=g, senses=types.SimpleNamespace(cols=10), picture_sides={}, map_prior=False, overshoot=True)
     rule = _StopRule(ex, [("Er", "cf", "N")], after="oor", origin="O1")
     assert rule.behind == {"O7", "J"}
     assert not _StopRule(ex, [("Er", "cf", "N")], after="oor").behind       # no origin known: no check
@@ -290,8 +290,10 @@ def test_stuck_at_the_dead_end_behind_the_office_just_left_means_the_oo_turned_t
     g.add_edge("Er", "N", behavior="cf")
     g.add_edge("N", "O9", behavior="ior")
     g.add_edge("M", "El", behavior="cf")       # the way back from the dead end passes El: no cf out of El
+    g.add_node("J", kind="junction")
+    g.add_edge("N", "J", behavior="cf")        # the right way goes on to a junction
     assert dead_end_behind(g, "O1", "Er") and not dead_end_behind(g, "O1", "El")
-    ex = types.SimpleNamespace(graph=g, senses=types.SimpleNamespace(cols=10), picture_sides={}, map_prior=False)
+    ex = types.SimpleNamespace(graph=g, senses=types.SimpleNamespace(cols=10), picture_sides={}, map_prior=False, overshoot=True)
 
     def rule(after="oor"):
         return _StopRule(ex, [("Er", "cf", "N")], after=after, origin="O1")
@@ -312,6 +314,74 @@ def test_stuck_at_the_dead_end_behind_the_office_just_left_means_the_oo_turned_t
 
 
 
+def _one_corridor(end: str = "dead end"):
+    """Corridor c: going r, Cr -> E1r -> E2r -> (a dead end or hall H); going l, E2l -> E1l -> junction J."""
+    import networkx as nx
+    g = nx.DiGraph()
+    g.add_node("Cr", kind="point", corridor="c", direction="r")
+    for n, d, o in (("E1r", "r", "O1"), ("E2r", "r", "O2"), ("E1l", "l", "O1"), ("E2l", "l", "O2")):
+        g.add_node(n, kind="point", corridor="c", direction=d, doors=[o])
+        g.add_node(o, kind="office")
+        g.add_edge(n, o, behavior="ior" if d == "r" else "iol")
+    g.add_node("J", kind="junction")
+    g.add_node("H", kind="hall")
+    for u, v in (("Cr", "E1r"), ("E1r", "E2r"), ("E2l", "E1l"), ("E1l", "J")) + ((("E2r", "H"),) if end == "hall" else ()):
+        g.add_edge(u, v, behavior="cf")
+    return g
+
+
+def test_the_way_back_to_an_entrance_driven_past_runs_to_its_twin():
+    """Past the last door the corridor ends; turned round there, the robot is before the first place of
+    the other direction, and the same doors are entered from the other side."""
+    from agent.executor import corridor_end, run_back_to, twin
+    g = _one_corridor()
+    assert twin(g, "E2r") == "E2l" and twin(g, "E1l") == "E1r" and twin(g, "Cr") is None
+    assert corridor_end(g, "E1r") == "dead end" and corridor_end(g, "E2r") == "dead end"
+    assert corridor_end(g, "E1l") == "junction"
+    assert corridor_end(_one_corridor("hall"), "E1r") == "hall"
+    assert run_back_to(g, "E2r") == [("E2l", "cf", "E2l")]
+    assert run_back_to(g, "E1r") == [("E2l", "cf", "E1l")]
+    g.nodes["E1r"].pop("corridor")             # a learned graph: no corridors, no twins
+    assert run_back_to(g, "E1r") is None
+
+
+def test_a_cf_stuck_at_the_dead_end_or_in_the_hall_past_its_target_drove_past_it():
+    """Stuck after some travel, the target's picture never recognised, where the corridor goes on past
+    the target to a dead end: overshot.  Not before OVERSHOOT_MIN_M, not once the target was seen, not
+    where the corridor ends at a junction.  Into the hall at the end, after the corridor: overshot."""
+    import types
+
+    from agent.executor import LM_NEED, OVERSHOOT_MIN_M, Executor, Odometry, Percept, _StopRule
+    g = _one_corridor()
+    ex = types.SimpleNamespace(graph=g, senses=types.SimpleNamespace(cols=10), picture_sides={}, map_prior=False,
+                               overshoot=True)
+    far, near = Odometry(distance=OVERSHOOT_MIN_M + 1), Odometry(distance=OVERSHOOT_MIN_M - 1)
+    r = _StopRule(ex, [("Cr", "cf", "E1r")])
+    assert r.stuck_overshot(far) and not r.stuck_overshot(near)
+    for _ in range(LM_NEED):
+        r.update(Percept("corridor", "O1", 9.0, 5), far)
+    assert not r.stuck_overshot(far)
+    assert not _StopRule(ex, [("E2l", "cf", "E1l")]).stuck_overshot(far)       # a junction past E1l
+    ex.overshoot = False
+    assert not _StopRule(ex, [("Cr", "cf", "E1r")]).stuck_overshot(far)
+    ex.overshoot, ex.graph = True, _one_corridor("hall")
+    r = _StopRule(ex, [("Cr", "cf", "E1r")])
+    for _ in range(5):                          # still in the hall it came from: not past anything
+        r.update(Percept("hall", None, 0.0, None), far)
+    assert not r.overshot
+    for pt in ["corridor"] * 5 + ["hall"] * 4:
+        r.update(Percept(pt, None, 0.0, None), far)
+    assert r.overshot
+    # the executor then goes back: to E1r's twin, and into O1 from the other side
+    events = []
+    me = types.SimpleNamespace(graph=g, on_event=events.append)
+    rest = [[("E1r", "ior", "O1")], [("O1", "oor", "E1r")]]
+    assert Executor._back_to(me, [("Cr", "cf", "E1r")], rest, 3) == [
+        [("E2l", "cf", "E1l")], [("E1l", "iol", "O1")], [("O1", "oor", "E1r")]]
+    assert events[-1].kind == "replan" and "<E1l | iol | O1>" in events[-1].detail
+    assert Executor._back_to(me, [("Cr", "cf", "E1r")], [[("E1r", "cf", "E2r")]], 3) is None    # no io there
+
+
 def test_io_ends_in_the_office_after_driving_on_or_once_the_net_has_stopped():
     """io is done once pd says office (turned towards the door) and the robot drove IO_AFTER_M on, or,
     in a shallow office, stopped there for IO_STILL_STEPS; stopping in the corridor is not an arrival."""
@@ -325,7 +395,7 @@ def test_io_ends_in_the_office_after_driving_on_or_once_the_net_has_stopped():
     g.add_node("E2", kind="point", doors=["O2"])
     g.add_node("O2", kind="office")
     g.add_edge("E2", "O2", behavior="iol")
-    ex = types.SimpleNamespace(graph=g, senses=types.SimpleNamespace(cols=10), picture_sides={}, map_prior=True)
+    ex = types.SimpleNamespace(graph=g, senses=types.SimpleNamespace(cols=10), picture_sides={}, map_prior=True, overshoot=True)
 
     def run(place_type: str, speeds: list[float], first: str | None = None):
         rule, odo = _StopRule(ex, [("E2", "iol", "O2")]), Odometry()
@@ -364,7 +434,7 @@ def test_a_target_picture_that_passed_while_leaving_the_office_stops_the_cf_at_o
     g.add_node("O2", kind="office")
     g.add_edge("A", "E2", behavior="cf")
     g.add_edge("E2", "O2", behavior="ior")
-    ex = types.SimpleNamespace(graph=g, senses=types.SimpleNamespace(cols=10), picture_sides={}, map_prior=False)
+    ex = types.SimpleNamespace(graph=g, senses=types.SimpleNamespace(cols=10), picture_sides={}, map_prior=False, overshoot=True)
     near = _StopRule(ex, [("A", "cf", "E2")], after="oor", before=(oo_log(9), 1.0))
     assert near.trigger == (pytest.approx(max(0.0, CF_CARRY_M[None] - 0.3)), "landmark O2 passed while leaving the office")
     at, why = _drive(near, _nothing)
