@@ -12,7 +12,9 @@ Behaviors do not know when to stop; perception does (paper §III-C), smoothed ov
   has settled (small commanded omega) after OO_AFTER_M more metres of own odometry (commanded
   velocities integrated: proprioception, not the pose).  When the next door along is the goal's and
   at most SHORT_HOP_M away on the map, oo hands over to io as soon as the robot is in the corridor
-  (it would otherwise settle past that door) and the one-triplet cf is skipped;
+  (it would otherwise settle past that door) and the one-triplet cf is skipped.  An oo that pd
+  still puts in the office after OO_TURN_STEPS (the net dithering, mostly facing away from the door)
+  turns round on the spot once;
 * ``cf`` (a run of consecutive cf triplets is ONE activation): ends at the run's last place.  An
   entrance is marked by the pictures of the offices behind its doors, which hang on the corridor wall
   beside each door; once ``lmpd`` recognises one of them in 2 of 4 frames and its best-matching image
@@ -109,6 +111,7 @@ BEHIND_M = 2.5                      # ... (more than this behind it along the co
 BEHIND_LATERAL_M = 1.5             # ... and within this of its line (a corridor is 2 m wide)
 BEHIND_HOPS = (2, 4)               # without positions: cf steps from the office's other entrance (behind_by_graph)
 TURN_AROUND_OMEGA = 1.2             # rad/s on the spot, for pi of integrated yaw
+OO_TURN_STEPS = 150                 # an oo still in the office (pd) after this many steps turns round once
 OVERSHOOT_MIN_M = 2.0               # a run stuck before this much travel has not driven past anything
 MAX_OVERSHOOTS = 2                  # turns round after driving past the target's door, per mission
 LOST_FRAMES = 3                     # a steadily seen target gone for this many frames: it left the view
@@ -497,6 +500,7 @@ class Executor:
         odo = Odometry()
         self._seen, self._odo = [], odo        # what this activation sees, for the one after it
         still = bumps = recoveries = 0
+        turned_in_office = False
         prev: np.ndarray | None = None
         obs = self.body.observe()
         while True:
@@ -505,6 +509,16 @@ class Executor:
             if odo.steps >= limit:
                 return _Outcome(False, "timeout", odo.steps, relocalised=self._where(stop),
                                 recoveries=recoveries)
+            if (fam == "oo" and not turned_in_office and odo.steps >= OO_TURN_STEPS and stop.onset is None
+                    and stop._steady("office")):
+                turned_in_office = True
+                # still inside after this long: the net is dithering, most often facing away from the
+                # door (a memoryless-looking deadlock); half a turn shows it the room the other way
+                self._turn_around(odo, group[0][0], f"still in the office after {OO_TURN_STEPS} steps",
+                                  "not out yet")
+                beh.reset()
+                obs, prev = self.body.observe(), None
+                continue
             if self.steps + odo.steps >= self.budget:
                 return _Outcome(False, "mission step budget spent", odo.steps)
             seen = self.senses.look(obs)

@@ -98,6 +98,37 @@ def test_should_stop_interrupts_at_once(small):
     assert res.interrupted and res.failure == "stopped by the user" and res.steps == 3
 
 
+class NoisyBody:
+    """A body whose camera shows fresh noise every step: never still, never anywhere."""
+
+    def __init__(self) -> None:
+        self.rng = np.random.default_rng(0)
+
+    def observe(self) -> Observation:
+        rgb = self.rng.integers(0, 256, (120, 160, 3), dtype=np.uint8)
+        return Observation(rgb, rgb[:, :, 1].copy())
+
+    def act(self, vx, vy, omega) -> Feedback:
+        return Feedback(False)
+
+
+def test_an_oo_still_in_the_office_after_a_while_turns_round_once(small):
+    """The oo net can dither facing away from the door; after OO_TURN_STEPS with pd saying office it
+    gets half a turn on the spot (once), then its step limit as before."""
+    import types
+
+    from agent.executor import OO_TURN_STEPS, STEP_LIMIT
+    plan, graph, memory = small
+    o = plan.offices[0].id
+    route = [(o, b, v) for _, v, b in graph.out_edges(o, data="behavior") if b in ("ool", "oor")][:1]
+    events = []
+    pd = types.SimpleNamespace(predict=lambda gray: "office")
+    res = Executor(NoisyBody(), graph, memory, pd=pd, on_event=events.append).run(route, o)
+    turns = [e for e in events if e.kind == "relocalised"]
+    assert len(turns) == 1 and "not out yet" in turns[0].detail and str(OO_TURN_STEPS) in turns[0].detail
+    assert res.failure == f"timeout in {route[0][1]}" and res.steps == STEP_LIMIT["oo"]
+
+
 class PoselessBody:
     """Observations come from a World, but the body holds no pose and offers none: only the two calls."""
 
