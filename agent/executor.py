@@ -509,11 +509,12 @@ class Executor:
             if odo.steps >= limit:
                 return _Outcome(False, "timeout", odo.steps, relocalised=self._where(stop),
                                 recoveries=recoveries)
-            if (fam == "oo" and not turned_in_office and odo.steps >= OO_TURN_STEPS and stop.onset is None
-                    and stop._steady("office")):
+            if (fam == "oo" and not turned_in_office and not recoveries and odo.steps >= OO_TURN_STEPS
+                    and stop.onset is None and stop._steady("office")):
                 turned_in_office = True
-                # still inside after this long: the net is dithering, most often facing away from the
-                # door (a memoryless-looking deadlock); half a turn shows it the room the other way
+                # still inside after this long, moving (not stuck: that is what un-sticking is for): the
+                # net is dithering, most often facing away from the door; half a turn shows it the room
+                # the other way
                 self._turn_around(odo, group[0][0], f"still in the office after {OO_TURN_STEPS} steps",
                                   "not out yet")
                 beh.reset()
