@@ -529,7 +529,8 @@ class Executor:
                 obs, prev = self._turn_round_and_restart(odo, stop, beh, group, after), None
                 continue
             if stop.overshot:
-                return self._overshot(odo, group, "in the hall at the corridor's end")
+                return self._overshot(odo, group, "at the junction at the corridor's end" if stop.junction
+                                      else "in the hall at the corridor's end")
             if verdict is not None:
                 ok, why = verdict
                 return _Outcome(ok, why, odo.steps, relocalised=None if ok else self._where(stop),
@@ -671,7 +672,13 @@ class _StopRule:
         self.run_marks = set().union(*(marks(g, n) for n in on)) - self.start_marks - wrong
         self.run_pictures = 0              # frames that showed a picture of the run (not the start's, not the wrong way's)
         end = corridor_end(g, self.target) if self.fam == "cf" and self.kind == "point" else None
-        self.overshoot = end if end in ("dead end", "hall") and ex.overshoot and twin(g, self.target) else None
+        last = (cf_chain(g, self.target) or [self.target])[-1]
+        if end == "junction" and not any(b == "ccc" for _, _, b in g.out_edges(last, data="behavior")):
+            end = "dead end"               # a T: the wall ahead stops the robot as a dead end does
+        self.overshoot = end if end in ("dead end", "hall", "junction") and ex.overshoot and twin(g, self.target) else None
+        self.junction = last if self.overshoot == "junction" else None
+        self.junction_hits: deque[bool] = deque(maxlen=LM_WINDOW)
+        self.junction_at: float | None = None      # odometry where the robot is past that junction
         self.corridor_seen = False
         self.overshot = False
         if self.fam == "cf" and self.kind == "point" and len(group) == 1 and before is not None:
@@ -813,6 +820,17 @@ class _StopRule:
             # out of the corridor into the hall at its end: the target's door lies behind
             self.corridor_seen = self.corridor_seen or self._steady("corridor")
             if self.corridor_seen and self._steady("hall"):
+                self.overshot = True
+                return None
+        if self.overshoot == "junction" and not self.seen_target:
+            # the junction's own picture (on the right-hand wall before it, the corridor goes on) passed
+            # at the image side: past the junction, where a junction run would stop, the door lies behind
+            hit = seen.landmark == self.junction
+            self.junction_hits.append(hit)
+            if (self.junction_at is None and hit and sum(self.junction_hits) >= LM_NEED and seen.column is not None
+                    and seen.column >= self.cols - EDGE_COLUMNS):
+                self.junction_at = odo.distance + CF_EDGE_AFTER_M + CF_JUNCTION_EXTRA_M
+            if self.junction_at is not None and odo.distance >= self.junction_at:
                 self.overshot = True
                 return None
         if self.aim is not None:

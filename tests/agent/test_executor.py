@@ -378,8 +378,9 @@ def test_the_way_back_to_an_entrance_driven_past_runs_to_its_twin():
 
 def test_a_cf_stuck_at_the_dead_end_or_in_the_hall_past_its_target_drove_past_it():
     """Stuck after some travel, the target's picture never recognised, where the corridor goes on past
-    the target to a dead end: overshot.  Not before OVERSHOOT_MIN_M, not once the target was seen, not
-    where the corridor ends at a junction.  Into the hall at the end, after the corridor: overshot."""
+    the target to a dead end (or a T junction's wall): overshot.  Not before OVERSHOOT_MIN_M, not once
+    the target was seen.  Where it goes on across a junction: once past that junction's picture.  Into
+    the hall at the end, after the corridor: overshot."""
     import types
 
     from agent.executor import LM_NEED, OVERSHOOT_MIN_M, Executor, Odometry, Percept, _StopRule
@@ -392,7 +393,16 @@ def test_a_cf_stuck_at_the_dead_end_or_in_the_hall_past_its_target_drove_past_it
     for _ in range(LM_NEED):
         r.update(Percept("corridor", "O1", 9.0, 5), far)
     assert not r.stuck_overshot(far)
-    assert not _StopRule(ex, [("E2l", "cf", "E1l")]).stuck_overshot(far)       # a junction past E1l
+    assert _StopRule(ex, [("E2l", "cf", "E1l")]).stuck_overshot(far)    # a T past E1l: its wall as a dead end
+    g.add_node("K", kind="point")
+    g.add_edge("J", "K", behavior="ccc")       # the corridor goes on across J
+    r = _StopRule(ex, [("E2l", "cf", "E1l")])
+    assert not r.stuck_overshot(far)
+    for col in (5, 7, 8, 9, 9):                # J's own picture, on the right-hand wall, passes at the side
+        r.update(Percept("corridor", "J", 9.0, col), far)
+    assert not r.overshot                      # ... and the robot is not yet past J
+    r.update(Percept("corridor", None, 0.0, None), Odometry(distance=far.distance + 3))
+    assert r.overshot
     ex.overshoot = False
     assert not _StopRule(ex, [("Cr", "cf", "E1r")]).stuck_overshot(far)
     ex.overshoot, ex.graph = True, _one_corridor("hall")
