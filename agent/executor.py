@@ -643,6 +643,7 @@ class _StopRule:
         self.still = 0
         self.saw_hall = False
         self.last_column: int | None = None
+        self.first_column: int | None = None      # where the target's picture was first seen (see _drifted_out)
         # the map's prior for a cf run: metres of own odometry to where it should end (None: unknown)
         self.aim: float | None = None
         self.short = False
@@ -848,6 +849,8 @@ class _StopRule:
         self.hits.append(hit)
         if hit:
             self.last_column = seen.column
+            if self.first_column is None:
+                self.first_column = seen.column
         steady = sum(self.hits) >= LM_NEED
         if steady and not self.seen_target:
             self.seen_target, self.first_at = True, odo.distance
@@ -873,13 +876,23 @@ class _StopRule:
                     return None
             if self.trigger is None and self.lost >= LOST_FRAMES:
                 outer = self.last_column is not None and min(self.last_column, self.cols - 1 - self.last_column) < LOST_OUTER * self.cols
-                if outer:
+                if outer and self._drifted_out():
                     self._propose(odo.distance + CF_LOST_AFTER_M, "landmark left the view")
-                else:                          # a recognition drop-out in mid-image: not gone, wait for it
-                    self._forget_target()
+                else:                          # a recognition drop-out in mid-image, or of a picture far
+                    self._forget_target()      # ahead that stood still in the image: not gone, wait for it
         if self.trigger is not None and odo.distance >= self.trigger[0]:
             return True, self.trigger[1]
         return None
+
+    def _drifted_out(self) -> bool:
+        """Whether the target's picture moved towards the image side it was last seen at since it was
+        first seen: a picture being passed does; one far down the corridor stays put (val 26 3: a
+        picture two doors on, lost for four frames at column 2 where it had been all along, stopped the
+        run at the wrong door)."""
+        if self.first_column is None or self.last_column is None:
+            return False
+        left = self.last_column < self.cols / 2
+        return (self.first_column - self.last_column if left else self.last_column - self.first_column) >= 1
 
     def _propose(self, at: float, why: str) -> None:
         """Stop at odometry ``at`` for reason ``why`` unless the map says that is far too early (a
@@ -892,4 +905,5 @@ class _StopRule:
     def _forget_target(self) -> None:
         """Wait for the target's picture to be recognised steadily again (from scratch)."""
         self.seen_target, self.lost, self.swaps = False, 0, 0
+        self.first_column = None
         self.hits.clear()

@@ -234,9 +234,13 @@ def test_a_recognition_drop_out_in_mid_image_is_not_the_picture_leaving_the_view
     def mid(d):    # recognised in the middle of the image, then lost: not "left the view"
         return Percept("corridor", "O2", 9.0, 5) if 1.0 <= d < 1.5 else _nothing(d)
 
-    def side(d):   # last seen near the image side, then lost: it left the view
+    def side(d):   # moving out to near the image side, then lost: it left the view
+        return Percept("corridor", "O2", 9.0, 5 if d < 1.25 else 7) if 1.0 <= d < 1.5 else _nothing(d)
+
+    def far(d):    # near the side all along (far down the corridor, standing still in the image), then lost
         return Percept("corridor", "O2", 9.0, 7) if 1.0 <= d < 1.5 else _nothing(d)
     assert _drive(_toy_rule(10.0, None), mid) is None
+    assert _drive(_toy_rule(10.0, None), far) is None
     at, why = _drive(_toy_rule(10.0, None), side)
     assert why == "landmark left the view" and 1.5 < at < 2.6
 
@@ -254,7 +258,7 @@ def test_another_picture_just_where_the_target_was_means_the_target_was_misrecog
         return _nothing(d)
 
     def gone(d):
-        return Percept("corridor", "O2", 9.0, 2) if 1.0 <= d < 1.3 else _nothing(d)
+        return Percept("corridor", "O2", 9.0, 3 if d < 1.15 else 2) if 1.0 <= d < 1.3 else _nothing(d)
     assert _drive(_toy_rule(10.0, None), swapped) is None
     at, why = _drive(_toy_rule(10.0, None), gone)
     assert why == "landmark left the view"
