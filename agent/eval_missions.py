@@ -38,8 +38,12 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--json", default=None, metavar="PATH", help="write the report as JSON here")
     p.add_argument("--png-dir", default=None, metavar="DIR", help="write a map PNG of every failed mission here")
     p.add_argument("--no-replan", action="store_true", help="do not re-localise and re-plan (the paper's executor)")
-    p.add_argument("--no-map-prior", action="store_true",
-                   help="the executor ignores the graph's cf lengths and positions (perception and the behaviors alone)")
+    prior = p.add_mutually_exclusive_group()
+    prior.add_argument("--map-prior", dest="map_prior", action="store_true", default=False,
+                       help="let the executor also use the graph's cf lengths and positions (odometry stops, "
+                            "metric wrong-way check; not perception alone)")
+    prior.add_argument("--no-map-prior", dest="map_prior", action="store_false",
+                       help="perception and the behaviors alone (the default)")
     p.add_argument("--split", choices=("eval", "val"), default="eval",
                    help="buildings: eval (reported) or val (for tuning run-time settings; default eval)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -72,7 +76,7 @@ def failure_cause(failure: str | None) -> str | None:
 
 
 def run_building(job: dict, weights=None, png_dir: str | None = None, replan: bool = True,
-                 map_prior: bool = True) -> list[dict]:
+                 map_prior: bool = False) -> list[dict]:
     """All missions of one building in one World; one result dict per mission."""
     import torch
     from agent.ground_truth import behavioral_graph
@@ -123,7 +127,7 @@ def _building_task(args) -> list[dict]:
 
 def evaluate(maps: int = 10, missions: int = 5, seed: int = 0, offices: int = OFFICES, workers: int = 1,
              ray_address: str | None = None, weights=None, png_dir: str | None = None, replan: bool = True,
-             progress: bool = True, split: str = "eval", map_prior: bool = True) -> dict:
+             progress: bool = True, split: str = "eval", map_prior: bool = False) -> dict:
     """Run every mission; the report dict (see :func:`summarise`)."""
     from tqdm import tqdm
     from sim.ray_tasks import ray_results
@@ -192,7 +196,7 @@ def format_report(r: dict) -> str:
     where = "validation" if r.get("split") == "val" else "evaluation"
     lines = [f"missions on {r['maps']} {where} buildings ({r['offices']} offices, held-out landmark designs), seed {r['seed']}"
              + ("" if r.get("replan", True) else ", no re-planning")
-             + ("" if r.get("map_prior", True) else ", no map prior"),
+             + (", with the map prior" if r.get("map_prior") else ""),
              "",
              f"{'':24}{'ours':>10}{'paper':>10}",
              f"{'success':24}{100 * r['success_rate']:>9.1f}%{PAPER['success']:>9.1f}%   ({r['success']}/{r['missions']})",
@@ -214,7 +218,7 @@ def format_report(r: dict) -> str:
 def run(args: argparse.Namespace) -> int:
     report = evaluate(args.maps, args.missions, args.seed, args.offices, args.workers, args.ray, args.weights,
                       args.png_dir, replan=not args.no_replan, progress=not args.quiet, split=args.split,
-                      map_prior=not args.no_map_prior)
+                      map_prior=args.map_prior)
     print(format_report(report))
     if args.json:
         from agent.reports import write_json_report

@@ -22,13 +22,15 @@ Behaviors do not know when to stop; perception does (paper §III-C), smoothed ov
   if the picture hangs past its door, 1.8 m if before it (io episodes start 0.5-2 m before the door).
   A junction arrival is marked by its own picture: on the right-hand wall before the junction when the
   corridor goes on (same rule, 2.5 m on), else on the wall ahead (CF_AHEAD_M after it is first seen
-  steadily).  A hall mouth ends on ``pd`` "hall".  The map's length of the run (graph node x/y, see
+  steadily).  A hall mouth ends on ``pd`` "hall".  A target "lost" in mid-image is a recognition
+  drop-out, not the picture leaving the view (nor is one that stood still in the image, far down the
+  corridor, see ``_drifted_out``), and one replaced by another place's picture at the same image
+  column was that picture, misrecognised (a design confusion).  With ``map_prior`` (off by default:
+  switching then comes from perception alone) the map's length of the run (graph node x/y, see
   :func:`corridor_metres`) and own odometry are a prior, not the switch: a picture trigger that would
   stop more than CF_EARLY_M before the expected place is ignored (a neighbour's view of the picture, a
-  false recognition); a target "lost" in mid-image is a recognition drop-out, not the picture leaving
-  the view, and one replaced by another place's picture at the same image column was that picture,
-  misrecognised (a design confusion); a door nearer than the camera can show its picture (CF_SHORT_M) and a run that recognised
-  nothing by CF_OVERSHOOT_M past the expected place end by odometry.  Where the run starts is known
+  false recognition); a door nearer than the camera can show its picture (CF_SHORT_M) and a run that
+  recognised nothing by CF_OVERSHOOT_M past the expected place end by odometry.  Where the run starts is known
   only roughly: past its first place by what the behavior before it typically leaves (CF_START_AHEAD_M;
   unknown after a re-plan, then there is no prior).  A target door right beside the office just left
   (the first place on) shows its picture only while the oo turns out of the door: if the target's
@@ -343,7 +345,7 @@ class Executor:
                  pd: PlaceDetector | None = None, on_event: OnEvent | None = None,
                  should_stop: Callable[[], bool] | None = None, replan: bool = True,
                  max_steps: int | None = None, picture_sides: dict[str, int] | None = None,
-                 map_prior: bool = True, overshoot: bool = True) -> None:
+                 map_prior: bool = False, overshoot: bool = True) -> None:
         self.body, self.graph, self.memory = body, graph, memory
         self.picture_sides = dict(picture_sides or {})
         self.weights = weights

@@ -80,13 +80,13 @@ def resolve_plan(graph: nx.DiGraph, plan_or_goal, start_place: str) -> list[Trip
 def run_mission(world, graph: nx.DiGraph, plan, *, start_place: str, memory: LandmarkMemory | None = None,
                 on_event: OnEvent | None = None, should_stop: Callable[[], bool] | None = None,
                 weights=None, replan: bool = True, max_steps: int | None = None,
-                start_pose=None, pd: PlaceDetector | None = None, map_prior: bool = True) -> MissionResult:
+                start_pose=None, pd: PlaceDetector | None = None, map_prior: bool = False) -> MissionResult:
     """Execute ``plan`` (triplets, or a goal place: planned with fewest activations) by vision.
 
     ``start_pose`` (x, y, yaw), if given, puts the robot there first; otherwise it starts where it
     stands (a REPL session goes on from the last mission).  ``memory`` defaults to a guided tour of
     this World (made once per World).  ``weights``: folder of behavior weight files (default shipped).
-    ``map_prior=False``: the executor ignores the graph's lengths and positions (perception alone).
+    ``map_prior=True``: the executor also uses the graph's lengths and positions (not perception alone).
     """
     from agent.executor import Executor
     from sim.body import SimBody
