@@ -111,7 +111,19 @@ def test_eval_missions_writes_the_report(tmp_path, capsys):
     assert r["missions"] == 1 and r["success"] in (0, 1)
     assert {"mean_activations", "failures", "mean_steps"} <= set(r)
     assert sum(r["failures"].values()) == 1 - r["success"]
+    assert r["map_prior"] is False                 # switching by perception alone unless asked
     assert "success" in capsys.readouterr().out
+
+
+def test_eval_missions_takes_the_map_prior_only_when_asked(capsys):
+    from agent.cli import build_parser
+    parse = build_parser(only="eval").parse_args
+    assert parse(["eval", "missions"]).map_prior is False
+    assert parse(["eval", "missions", "--map-prior"]).map_prior is True
+    assert parse(["eval", "missions", "--no-map-prior"]).map_prior is False
+    with pytest.raises(SystemExit):
+        parse(["eval", "missions", "--map-prior", "--no-map-prior"])
+    assert "not allowed with argument" in capsys.readouterr().err
 
 
 def test_go_rejects_unknown_places_in_one_line(capsys):
