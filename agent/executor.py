@@ -46,12 +46,13 @@ Trouble: an oo can leave its office the wrong way (1-2% of runs); then the cf af
 WRONG_WAY_M, pictures of places that lie behind its start (:func:`behind_pictures`; on a graph
 without positions, or without the map prior, :func:`behind_by_graph`: the places a few cf steps on
 from the office's other entrance), turns round on the spot and starts the run afresh.  Where that
-other way is a dead end with no place on it (:func:`dead_end_behind`), no picture shows the mistake:
-a cf stuck before it recognised any picture of its run turns round likewise.  A cf run that drove
-past its target entrance without recognising the target's picture (stuck at the dead end past it,
-or out in the hall at the corridor's end; from the graph alone, see :func:`corridor_end`) turns
-round there and goes back to the same doors travelled the other way (:func:`run_back_to`), entering
-the office from the other side.  Every
+other way ends at a dead end (:func:`dead_end_behind`), maybe with no place on it to show the
+mistake, a cf stuck before it recognised any picture of its run (other than those on that stretch)
+turns round likewise.  A cf run that drove past its target entrance without recognising the
+target's picture (stuck at the dead end or a T junction's wall past it, out in the hall at the
+corridor's end, or past the junction there, whose own picture it passed; from the graph alone, see
+:func:`corridor_end`) turns round there and goes back to the same doors travelled the other way
+(:func:`run_back_to`), entering the office from the other side.  Every
 activation has a step limit; when the robot is stuck (the image stands still, or the bumper keeps
 hitting) it backs off and turns on the spot, at most MAX_RECOVERIES times, before the
 activation fails with "no progress".  A picture of a place that the run cannot be near, seen steadily,
@@ -256,13 +257,15 @@ def behind_by_graph(graph: nx.DiGraph, office: str, start: str, hops: tuple[int,
     return out - marks(graph, start)
 
 
-def cf_chain(graph: nx.DiGraph, node: str) -> list[str]:
+def cf_chain(graph: nx.DiGraph, node: str, back: bool = False) -> list[str]:
     """The places met following ``cf`` edges on from ``node`` (not itself) to the corridor's end, in
-    order; empty when ``node`` has no cf edge out; a cycle (possible only in hand-made graphs) stops it."""
+    order (``back``: against the edges, to where the corridor's chain in this direction begins);
+    empty when there is no such edge; a cycle (possible only in hand-made graphs) stops it."""
     out: list[str] = []
     here = node
     while True:
-        nxt = [v for _, v, b in graph.out_edges(here, data="behavior") if b == "cf"]
+        edges = graph.in_edges(here, data="behavior") if back else graph.out_edges(here, data="behavior")
+        nxt = [u if back else v for u, v, b in edges if b == "cf"]
         if not nxt or nxt[0] in out or nxt[0] == node:
             return out
         here = nxt[0]
@@ -315,12 +318,7 @@ def run_back_to(graph: nx.DiGraph, node: str) -> list[Triplet] | None:
     back = twin(graph, node)
     if back is None:
         return None
-    path = [back]
-    while True:
-        prev = [u for u, _, b in graph.in_edges(path[0], data="behavior") if b == "cf"]
-        if not prev or prev[0] in path:
-            break
-        path.insert(0, prev[0])
+    path = [*reversed(cf_chain(graph, back, back=True)), back]
     if len(path) == 1:
         return [(back, "cf", back)]
     return [(u, "cf", v) for u, v in zip(path, path[1:])]
@@ -669,13 +667,14 @@ class _StopRule:
         if self.dead_end_behind:
             for v in wrong_ways(g, origin, group[0][0]):
                 wrong |= set().union(*(marks(g, n) for n in [v, *cf_chain(g, v)]))
-        # overshoot: a run to an entrance that goes on past it to a dead end or a hall without having
-        # recognised the target's picture drove past it (see Executor._back_to)
-        on = [n for t in group for n in t[::2]] + (cf_chain(g, self.target) if self.fam == "cf" else [])
+        beyond = cf_chain(g, self.target) if self.fam == "cf" else []     # the corridor's places past the target
+        on = [n for t in group for n in t[::2]] + beyond
         self.run_marks = set().union(*(marks(g, n) for n in on)) - self.start_marks - wrong
         self.run_pictures = 0              # frames that showed a picture of the run (not the start's, not the wrong way's)
+        # overshoot: a run to an entrance that goes on past it to a dead end, a hall or a junction without
+        # having recognised the target's picture drove past it (see Executor._back_to)
         end = corridor_end(g, self.target) if self.fam == "cf" and self.kind == "point" else None
-        last = (cf_chain(g, self.target) or [self.target])[-1]
+        last = (beyond or [self.target])[-1]
         if end == "junction" and not any(b == "ccc" for _, _, b in g.out_edges(last, data="behavior")):
             end = "dead end"               # a T: the wall ahead stops the robot as a dead end does
         self.overshoot = end if end in ("dead end", "hall", "junction") and ex.overshoot and twin(g, self.target) else None
