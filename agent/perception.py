@@ -44,9 +44,13 @@ def _images(images, rgb_required: bool, what: str) -> np.ndarray:
     return a
 
 
-def downsample_place_input(images: np.ndarray, channels: int = 1) -> np.ndarray:
-    """(N, C, 60, 80) float32 pd input from (N, 120, 160, 3) RGB or (N, 120, 160) gray uint8: gray as
-    World.camera_gray computes it (OpenCV's ITU-R 601 luma), then 2x2 area averaging."""
+def downsample_place_input(images: np.ndarray, channels: int = 1, size: tuple[int, int] | None = None) -> np.ndarray:
+    """(N, C, *size) float32 pd input from (N, 120, 160, 3) RGB or (N, 120, 160) gray uint8: gray as
+    World.camera_gray computes it (OpenCV's ITU-R 601 luma), then area averaging down to ``size`` (the
+    net's ``height_px, width_px``, a whole fraction of the camera image; default: PD_ARCH's)."""
+    if size is None:
+        from agent.perception_models import PD_ARCH
+        size = (PD_ARCH["height_px"], PD_ARCH["width_px"])
     a = _images(images, rgb_required=channels == 3, what="place detector")
     if channels == 1 and a.ndim == 4:
         import cv2
@@ -54,7 +58,12 @@ def downsample_place_input(images: np.ndarray, channels: int = 1) -> np.ndarray:
     x = a.astype(np.float32)
     x = x[:, :, :, None] if x.ndim == 3 else x
     n, h, w, c = x.shape
-    x = x.reshape(n, h // 2, 2, w // 2, 2, c).mean(axis=(2, 4))
+    f = h // int(size[0])
+    if f < 1 or h != f * int(size[0]) or w != f * int(size[1]):
+        raise BehavenavError(f"place detector: a {h}x{w} image cannot be reduced to the net's input "
+                             f"{size[0]}x{size[1]} (a whole fraction of it is needed)")
+    if f > 1:
+        x = x.reshape(n, h // f, f, w // f, f, c).mean(axis=(2, 4))
     return np.ascontiguousarray(x.transpose(0, 3, 1, 2))
 
 
@@ -87,7 +96,7 @@ class PlaceDetector:
 
     def _logits(self, images) -> np.ndarray:
         import torch
-        x = downsample_place_input(images, self.net.channels)
+        x = downsample_place_input(images, self.net.channels, self.net.size)
         with torch.inference_mode():
             return self.net(torch.from_numpy(x)).numpy()
 
@@ -151,10 +160,12 @@ class LandmarkDetector:
         return torch.cat(descs), torch.cat(objs)
 
     def keys(self, images, boxes=None) -> np.ndarray:
-        """(N, D) memory keys of N views of one picture: at the region that most overlaps its box
-        (x0, y0, x1, y1) when ``boxes`` are given, else at the region the objectness head finds most
-        picture-like."""
+        """(N, D) memory keys of N views of one picture, each pooled over the picture's regions
+        (:func:`agent.perception_models.picture_blob`) around the region that most overlaps its box
+        (x0, y0, x1, y1) when ``boxes`` are given, else around the region the objectness head finds
+        most picture-like."""
         import torch
+        from agent.perception_models import picture_blob, pooled_descriptor
         desc, obj = self._regions(images)
         if boxes is not None:
             from agent.train_perception import region_targets
@@ -164,11 +175,13 @@ class LandmarkDetector:
             _, best = region_targets(boxes, self.net.grid)
             if (best < 0).any():
                 raise BehavenavError("write: a box lies outside the image")
-            pick = torch.from_numpy(best).long()
+            pick = best
         else:
-            pick = obj.argmax(1)
+            pick = obj.argmax(1).numpy()
+        prob = torch.sigmoid(obj)
+        masks = torch.from_numpy(np.stack([picture_blob(p, int(k), self.net.grid) for p, k in zip(prob.numpy(), pick)]))
         with torch.inference_mode():
-            return self.net.keys(desc[torch.arange(len(desc)), pick]).numpy()
+            return self.net.keys(pooled_descriptor(desc, prob, masks)).numpy()
 
     def queries(self, images) -> "object":
         """(N, R, D) queries of the R regions of N images (torch tensor; unit length times the region's

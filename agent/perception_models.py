@@ -1,7 +1,7 @@
 """The perception networks: the place-type classifier ``pd`` and the landmark embedding ``lmpd``.
 
 * :class:`PlaceNet` (``pd``, paper §III-B "perceptual behaviors"): a small CNN that maps the camera
-  image, downsampled 2x (gray by default; RGB is an ``arch`` option), to office / corridor / hall logits.
+  image (gray by default; RGB and a downsampled input are ``arch`` options) to office / corridor / hall logits.
   Its last layers keep the coarse spatial layout (a flattened 4x5 map, not a global pool): how far the
   walls are on either side is most of what tells a 2 m corridor from a 3 m office or an 8 m hall.
 * :class:`LandmarkNet` (``lmpd``, paper Eq. "MemNw"): a fully convolutional backbone trained from
@@ -30,8 +30,10 @@
   the picture's wall (what a cf passing a door sees) 62.3% and 78.3%.  Two dilated ``context`` layers
   on the region grid (see :class:`LandmarkNet`) add to that: 88.6% and 81.9%.
   A 1x1 ``objectness`` head (trained with the landmark boxes) says which region holds a picture, so a
-  memory can be written from views without boxes: the key is taken at the most picture-like region
-  (the paper takes "the image region that most overlaps the landmark", known during training).
+  memory can be written from views without boxes.  A key is not one region's descriptor (the paper
+  takes "the image region that most overlaps the landmark") but the objectness-weighted mean of the
+  descriptors of the picture's regions around it (:func:`picture_blob`, :func:`pooled_descriptor`):
+  one region sees a near picture only in part.
 
 Images enter as float tensors of raw 0..255 values; each net normalises with its own ``mean``/``std``
 buffers (estimated over the training set, as in the paper), stored with the weights.
@@ -40,6 +42,7 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
 import torch
 import torch.nn as nn
 import torch.nn.functional as F
@@ -83,7 +86,10 @@ class _Normalise(nn.Module):
 
 
 # ------------------------------------------------------------------------------------------ pd
-PD_ARCH: dict[str, Any] = {"channels": 1, "width": 16, "height_px": IMAGE_HEIGHT // 2, "width_px": IMAGE_WIDTH // 2,
+#: full camera resolution: the floor's and ceiling's tiles, of one metric size everywhere, shrink with
+#: distance, which tells a hall's far wall from an office's; at half resolution (the first pd) they blur
+#: away (same data and recipe, validation 96.7% -> 97.3%, evaluation 96.0% -> 97.1%; 0.6 -> 1.0 ms a frame)
+PD_ARCH: dict[str, Any] = {"channels": 1, "width": 16, "height_px": IMAGE_HEIGHT, "width_px": IMAGE_WIDTH,
                            "hidden": 64, "classes": list(PLACE_TYPES)}
 
 
@@ -184,6 +190,36 @@ class LandmarkNet(nn.Module):
         """Training: (B, n_places + 1) logits, the last column the constant unknown-place score; their
         softmax is the paper's p(PL_i) (and p(PL_unk))."""
         return torch.cat([alpha, self.unknown.expand(alpha.shape[0], 1)], dim=1)
+
+
+#: sigmoid(objectness) above which a region shows a picture (the explorer's OBJ_MIN is the same figure)
+PICTURE_PROB = 0.5
+
+
+def picture_blob(prob: np.ndarray, seed: int, grid: tuple[int, int]) -> np.ndarray:
+    """Boolean (R,) mask of the picture at region ``seed``: the 8-connected regions around it whose
+    ``prob`` (sigmoid objectness, row-major over ``grid``) is over PICTURE_PROB; just ``seed`` if it is
+    below that itself.  A memory key pools the descriptors of this blob (see :func:`pooled_descriptor`)."""
+    from scipy import ndimage
+    rows, cols = grid
+    on = (np.asarray(prob) > PICTURE_PROB).reshape(rows, cols)
+    mask = np.zeros(rows * cols, bool)
+    if not on.flat[seed]:
+        mask[seed] = True
+        return mask
+    lab, _ = ndimage.label(on, structure=np.ones((3, 3), int))
+    return lab.ravel() == lab.flat[seed]
+
+
+def pooled_descriptor(descriptors: torch.Tensor, weights: torch.Tensor, masks: torch.Tensor) -> torch.Tensor:
+    """(N, C) weighted means of (N, R, C) region descriptors over (N, R) boolean ``masks``, weighted by
+    (N, R) ``weights`` (sigmoid objectness): the descriptor a memory key is made of.  One region (the
+    paper: "the image region that most overlaps the landmark") sees a near picture only in part, and a
+    different part from each viewpoint; the mean over all of the picture's regions is the whole picture.
+    On validation views of held-out designs (shipped weights): one region 93.8% ranked first, pooled
+    96.6%; views along the wall 89.8 and 93.2%."""
+    w = weights * masks.to(weights.dtype)
+    return (descriptors * w.unsqueeze(-1)).sum(1) / w.sum(1, keepdim=True).clamp_min(1e-6)
 
 
 def hard_max(alpha: torch.Tensor, unknown: float) -> tuple[torch.Tensor, torch.Tensor]:

@@ -28,7 +28,8 @@ recognises at validation and evaluation are pictures that the network never saw.
 Training: ``pd`` is plain supervised classification (Adam, class-balanced loss, horizontal flips) on
 the *navigation views* (:func:`navigation_view`) among all rendered views; ``lmpd`` is trained
 *episodically*, the way it is used: each step picks a training building, writes the keys of most of
-its pictures (up to 12) from one tour view each (the paper: the region that most overlaps the picture),
+its pictures (up to 12) from one tour view each (pooled over the picture's regions around the one that
+most overlaps its box, as :meth:`agent.perception.LandmarkDetector.keys` writes them at run time),
 keeps the others unwritten, and asks 24 queries (views of written pictures, of unwritten ones, and
 views without a picture) to pick the right place or "unknown" through the softmax with the constant
 unknown score.  Two helpers make it learn in minutes on a CPU: the region weights (objectness) are
@@ -407,11 +408,11 @@ def read_perception_data(folder: str | Path, split: str, fields=None) -> list[di
 
 
 # =========================================================================================== helpers
-def pd_input(rgb: np.ndarray, channels: int = 1) -> np.ndarray:
-    """(N, C, 60, 80) float32 pd input from (N, 120, 160, 3) uint8 RGB or (N, 120, 160) gray: gray as
-    World.camera_gray computes it (ITU-R 601, OpenCV), then 2x2 area averaging."""
+def pd_input(rgb: np.ndarray, channels: int = 1, size: tuple[int, int] | None = None) -> np.ndarray:
+    """(N, C, *size) float32 pd input from (N, 120, 160, 3) uint8 RGB or (N, 120, 160) gray: gray as
+    World.camera_gray computes it (ITU-R 601, OpenCV), then area averaging to ``size``."""
     from agent.perception import downsample_place_input
-    return downsample_place_input(rgb, channels)
+    return downsample_place_input(rgb, channels, size)
 
 
 def region_targets(boxes: np.ndarray, grid: tuple[int, int], size=(IMAGE_HEIGHT, IMAGE_WIDTH)) -> tuple[np.ndarray, np.ndarray]:
@@ -498,7 +499,7 @@ def _seed_everything(seed: int) -> np.random.Generator:
 
 
 # =========================================================================================== pd
-def _pd_arrays(buildings: list[dict], channels: int, kinds=(0, 1, 2, 3)) -> tuple[np.ndarray, np.ndarray]:
+def _pd_arrays(buildings: list[dict], channels: int, kinds=(0, 1, 2, 3), size=None) -> tuple[np.ndarray, np.ndarray]:
     """pd inputs and labels of the navigation views (:func:`navigation_view`) among ``kinds``."""
     from sim.kinematics import wall_boxes
     xs, ys = [], []
@@ -509,7 +510,7 @@ def _pd_arrays(buildings: list[dict], channels: int, kinds=(0, 1, 2, 3)) -> tupl
         nav = np.array([t >= 0 and navigation_view(plan, boxes, p, PLACE_TYPES[t])
                         for p, t in zip(b["pose"], b["place_type"])], bool)
         keep = nav & np.isin(b["kind"], kinds)
-        xs.append(pd_input(b["rgb"][keep], channels))
+        xs.append(pd_input(b["rgb"][keep], channels, size))
         ys.append(b["place_type"][keep].astype(np.int64))
     return np.concatenate(xs), np.concatenate(ys)
 
@@ -532,8 +533,9 @@ def train_pd(data, out, epochs: int | None, seed: int, arch: dict | None = None,
     epochs = epochs or DEFAULT_EPOCHS["pd"]
     rng = _seed_everything(seed)
     arch = {**PD_ARCH, **(arch or {})}
-    x, y = _pd_arrays(read_perception_data(data, "train"), arch["channels"])
-    vx, vy = _pd_arrays(read_perception_data(data, "val"), arch["channels"], kinds=(0,))
+    size = (arch["height_px"], arch["width_px"])
+    x, y = _pd_arrays(read_perception_data(data, "train"), arch["channels"], size=size)
+    vx, vy = _pd_arrays(read_perception_data(data, "val"), arch["channels"], kinds=(0,), size=size)
     net = PlaceNet(**arch)
     flat = x.transpose(1, 0, 2, 3).reshape(x.shape[1], -1)
     net.norm.set_stats(flat.mean(1), flat.std(1))
@@ -618,13 +620,13 @@ def _lmpd_forward(net, images):
 
 def train_lmpd(data, out, epochs: int | None, seed: int, arch: dict | None = None, keys_per_place: int = 1,
                max_places: int = 12, queries: int = 24, lr: float = 2e-3, progress: bool = True, teacher: float = 0.4,
-               steps_per_epoch: int | None = None, init: str | Path | None = None) -> dict:
+               steps_per_epoch: int | None = None, init: str | Path | None = None, pooled_keys: bool = True) -> dict:
     """Episodic training of lmpd (module docstring).  ``init``: an lmpd weight file to continue from
     (its architecture and normalisation are kept; teacher forcing is then not needed: pass teacher=0)."""
     import torch
     import torch.nn.functional as F
     from tqdm import tqdm
-    from agent.perception_models import LMPD_ARCH, LandmarkNet
+    from agent.perception_models import LMPD_ARCH, LandmarkNet, picture_blob, pooled_descriptor
     from agent.weights import save_weights
     t0 = time.time()
     epochs = epochs or DEFAULT_EPOCHS["lmpd"]
@@ -682,9 +684,18 @@ def train_lmpd(data, out, epochs: int | None, seed: int, arch: dict | None = Non
         idx = np.concatenate([np.array(key_idx, int), q_idx])
         desc, obj = _lmpd_forward(net, b.rgb[idx])
         nk = len(key_idx)
-        kbest = torch.from_numpy(b.best[idx[:nk]]).long()
-        keys = net.keys(desc[torch.arange(nk), kbest])
         target = torch.from_numpy(np.minimum(1.0, b.frac[idx] * 2.0))
+        if pooled_keys:
+            # as at run time (LandmarkDetector.keys): pooled over the picture's blob around its box's
+            # region, weighted by the (teacher-forced, as the queries below) region weights
+            lam = max(0.0, 1.0 - step / max(1, teacher * steps))
+            kw = lam * target[:nk] + (1 - lam) * torch.sigmoid(obj[:nk])
+            masks = torch.from_numpy(np.stack([picture_blob(p, int(r), net.grid)
+                                               for p, r in zip(kw.detach().numpy(), b.best[idx[:nk]])]))
+            keys = net.keys(pooled_descriptor(desc[:nk], kw, masks))
+        else:
+            kbest = torch.from_numpy(b.best[idx[:nk]]).long()
+            keys = net.keys(desc[torch.arange(nk), kbest])
         if net.pool in ("weighted", "mean"):
             # teacher forcing of the region weights: from the boxes' (target) weights at the start to
             # the network's own sigmoid(objectness) after `teacher` of the steps (what run time uses);
@@ -722,7 +733,7 @@ def train_lmpd(data, out, epochs: int | None, seed: int, arch: dict | None = Non
     seconds = round(time.time() - t0, 1)
     meta = {"data": str(data), "epochs": epochs, "steps": steps, "seed": seed, "validation": validation,
             "seconds": seconds, "mean": net.norm.mean.flatten().tolist(), "std": net.norm.std.flatten().tolist(),
-            "keys_per_place": keys_per_place, "train_designs": "design % 5 != 0", "lr": lr, "teacher": teacher,
+            "keys_per_place": keys_per_place, "pooled_keys": pooled_keys, "train_designs": "design % 5 != 0", "lr": lr, "teacher": teacher,
             "init": str(init) if init is not None else None,
             "command": f"behavenav train --model lmpd --data {data} --out {out} --epochs {epochs} --seed {seed}"}
     path = save_weights(out / "lmpd.pt", "lmpd", arch, net.state_dict(), meta)

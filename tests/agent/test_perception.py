@@ -10,7 +10,8 @@ import torch
 
 from agent.errors import BehavenavError
 from agent.perception import Detection, LandmarkDetector, LandmarkMemory, PlaceDetector, downsample_place_input
-from agent.perception_models import (LMPD_ARCH, PD_ARCH, LandmarkNet, PlaceNet, build, grid_shape, hard_max)
+from agent.perception_models import (LMPD_ARCH, PD_ARCH, LandmarkNet, PlaceNet, build, grid_shape, hard_max,
+                                     picture_blob, pooled_descriptor)
 from agent.vocabulary import PLACE_TYPES
 from agent.weights import save_weights, shipped
 from sim.landmark_designs import design_image
@@ -41,8 +42,8 @@ def random_weights(tmp_path_factory):
 # ---------------------------------------------------------------------------------------- shapes
 def test_place_net_shapes():
     net = PlaceNet(**PD_ARCH).eval()
-    assert net(torch.rand(2, 1, H // 2, W // 2) * 255).shape == (2, len(PLACE_TYPES))
-    rgb = build("pd", {**PD_ARCH, "channels": 3}).eval()
+    assert net(torch.rand(2, 1, H, W) * 255).shape == (2, len(PLACE_TYPES))
+    rgb = build("pd", {**PD_ARCH, "channels": 3, "height_px": H // 2, "width_px": W // 2}).eval()
     assert rgb(torch.rand(1, 3, H // 2, W // 2) * 255).shape == (1, 3)
 
 
@@ -84,9 +85,35 @@ def test_place_input_gray_and_rgb_agree():
     rgb = np.random.default_rng(0).integers(0, 256, (H, W, 3), dtype=np.uint8)
     import cv2
     gray = cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY)
-    a, b = downsample_place_input(rgb, 1), downsample_place_input(gray, 1)
+    a, b = downsample_place_input(rgb, 1, (H // 2, W // 2)), downsample_place_input(gray, 1, (H // 2, W // 2))
     assert a.shape == (1, 1, H // 2, W // 2) and np.array_equal(a, b)
     assert math.isclose(float(a[0, 0, 0, 0]), float(gray[:2, :2].astype(float).mean()))
+
+
+def test_place_input_at_full_size_and_a_size_that_does_not_divide():
+    gray = np.random.default_rng(1).integers(0, 256, (H, W), dtype=np.uint8)
+    full = downsample_place_input(gray, 1, (H, W))
+    assert full.shape == (1, 1, H, W) and np.array_equal(full[0, 0], gray.astype(np.float32))
+    with pytest.raises(BehavenavError, match="whole fraction"):
+        downsample_place_input(gray, 1, (50, 80))
+
+
+def test_picture_blob_is_the_connected_picture_around_the_seed():
+    grid = (4, 5)
+    prob = np.zeros(20)
+    prob[[0, 1, 6]] = 0.9          # one picture: (0,0) (0,1) and (1,1), diagonal neighbours count
+    prob[[4, 9]] = 0.8             # another, in the last column
+    prob[12] = 0.3                 # not a picture
+    assert np.nonzero(picture_blob(prob, 1, grid))[0].tolist() == [0, 1, 6]
+    assert np.nonzero(picture_blob(prob, 9, grid))[0].tolist() == [4, 9]
+    assert np.nonzero(picture_blob(prob, 12, grid))[0].tolist() == [12]      # below: the seed alone
+
+
+def test_pooled_descriptor_is_the_weighted_mean_over_the_mask():
+    d = torch.tensor([[[1.0, 0.0], [0.0, 1.0], [5.0, 5.0]]])
+    w = torch.tensor([[0.75, 0.25, 1.0]])
+    m = torch.tensor([[True, True, False]])
+    assert pooled_descriptor(d, w, m).tolist() == [[0.75, 0.25]]
 
 
 def test_bad_images_are_clear_errors(random_weights):
@@ -174,8 +201,11 @@ def test_memory_detect_is_the_hard_max_of_the_paper_scores(random_weights):
         d, o = net.regions(torch.from_numpy(np.stack([_scene(3, 64, 48), _scene(500, 64, 48), _scene(500, 32, 16), img]))
                            .permute(0, 3, 1, 2).float())
         # cells are 15 x 16 px: the box (64, 48)-(96, 80) most overlaps row 4 (60-75), column 4 (first
-        # of two equal ones); (32, 16)-(64, 48) row 2, column 2
-        k = net.keys(d[[0, 1, 2], [4 * 10 + 4, 4 * 10 + 4, 2 * 10 + 2]])
+        # of two equal ones); (32, 16)-(64, 48) row 2, column 2; each key pools the picture's blob there
+        prob = torch.sigmoid(o[:3])
+        masks = torch.from_numpy(np.stack([picture_blob(p_, r, net.grid)
+                                           for p_, r in zip(prob.numpy(), [4 * 10 + 4, 4 * 10 + 4, 2 * 10 + 2])]))
+        k = net.keys(pooled_descriptor(d[:3], prob, masks))
         q = torch.nn.functional.normalize(net.query(d[3]), dim=-1) * torch.sigmoid(o[3])[:, None]
         cos = (q @ k.T).sum(0)
         if net.pool == "mean":        # the default: divided by the regions' summed weights
