@@ -48,9 +48,10 @@ import numpy as np
 from agent.guided import GraphRecorder
 from agent.observation import Body, Observation
 from agent.perception import LandmarkMemory, PlaceDetector
+from agent.perception_models import PICTURE_PROB
 
 START = "start"                     # the key of the start office until its picture is known
-OBJ_MIN = 0.5                       # sigmoid(objectness) of a region that shows a picture
+OBJ_MIN = PICTURE_PROB              # sigmoid(objectness) of a region that shows a picture
 EDGE_COLUMNS = 2                    # as the executor: the outer columns where a passing picture leaves the view
 TRACK_MIN_FRAMES = 3                # a picture tracked at least this long before it counts as passed
 AHEAD_REGIONS = 6                   # a picture straight ahead this big (regions over OBJ_MIN): wall ahead

@@ -2,7 +2,7 @@
 
 * :class:`PlaceNet` (``pd``, paper §III-B "perceptual behaviors"): a small CNN that maps the camera
   image (gray by default; RGB and a downsampled input are ``arch`` options) to office / corridor / hall logits.
-  Its last layers keep the coarse spatial layout (a flattened 4x5 map, not a global pool): how far the
+  Its last layers keep the coarse spatial layout (a flattened 8x10 map at full resolution, not a global pool): how far the
   walls are on either side is most of what tells a 2 m corridor from a 3 m office or an 8 m hall.
 * :class:`LandmarkNet` (``lmpd``, paper Eq. "MemNw"): a fully convolutional backbone trained from
   scratch (the paper used pretrained VGG pool5 cells; nothing can be downloaded here) that turns a
@@ -192,7 +192,7 @@ class LandmarkNet(nn.Module):
         return torch.cat([alpha, self.unknown.expand(alpha.shape[0], 1)], dim=1)
 
 
-#: sigmoid(objectness) above which a region shows a picture (the explorer's OBJ_MIN is the same figure)
+#: sigmoid(objectness) above which a region shows a picture (also the explorer's)
 PICTURE_PROB = 0.5
 
 

@@ -685,10 +685,13 @@ def train_lmpd(data, out, epochs: int | None, seed: int, arch: dict | None = Non
         desc, obj = _lmpd_forward(net, b.rgb[idx])
         nk = len(key_idx)
         target = torch.from_numpy(np.minimum(1.0, b.frac[idx] * 2.0))
+        # teacher forcing of the region weights: from the boxes' (target) weights at the start to the
+        # network's own sigmoid(objectness) after `teacher` of the steps (what run time uses); with
+        # untrained weights, the ~78 background regions drown the picture's cosine
+        lam = max(0.0, 1.0 - step / max(1, teacher * steps))
         if pooled_keys:
             # as at run time (LandmarkDetector.keys): pooled over the picture's blob around its box's
-            # region, weighted by the (teacher-forced, as the queries below) region weights
-            lam = max(0.0, 1.0 - step / max(1, teacher * steps))
+            # region, weighted by the teacher-forced region weights as the queries below
             kw = lam * target[:nk] + (1 - lam) * torch.sigmoid(obj[:nk])
             masks = torch.from_numpy(np.stack([picture_blob(p, int(r), net.grid)
                                                for p, r in zip(kw.detach().numpy(), b.best[idx[:nk]])]))
@@ -697,10 +700,6 @@ def train_lmpd(data, out, epochs: int | None, seed: int, arch: dict | None = Non
             kbest = torch.from_numpy(b.best[idx[:nk]]).long()
             keys = net.keys(desc[torch.arange(nk), kbest])
         if net.pool in ("weighted", "mean"):
-            # teacher forcing of the region weights: from the boxes' (target) weights at the start to
-            # the network's own sigmoid(objectness) after `teacher` of the steps (what run time uses);
-            # with untrained weights, the ~78 background regions drown the picture's cosine
-            lam = max(0.0, 1.0 - step / max(1, teacher * steps))
             w = lam * target[nk:] + (1 - lam) * torch.sigmoid(obj[nk:])
             qs = F.normalize(net.query(desc[nk:]), dim=-1) * w.unsqueeze(-1)
         else:
