@@ -216,8 +216,8 @@ def pooled_descriptor(descriptors: torch.Tensor, weights: torch.Tensor, masks: t
     (N, R) ``weights`` (sigmoid objectness): the descriptor a memory key is made of.  One region (the
     paper: "the image region that most overlaps the landmark") sees a near picture only in part, and a
     different part from each viewpoint; the mean over all of the picture's regions is the whole picture.
-    On validation views of held-out designs (the weights of session 6, trained with one-region keys): one region 93.8% ranked first, pooled
-    96.6%; views along the wall 89.8 and 93.2%."""
+    On validation views of held-out designs (the weights of session 6, trained with one-region keys):
+    one region 93.8% ranked first, pooled 96.6%; views along the wall 89.8 and 93.2%."""
     w = weights * masks.to(weights.dtype)
     return (descriptors * w.unsqueeze(-1)).sum(1) / w.sum(1, keepdim=True).clamp_min(1e-6)
 
