@@ -37,6 +37,8 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--memory-out", default=None, metavar="FILE", help="write the learned landmark memory (.npz)")
     p.add_argument("--png", default=None, metavar="PATH", help="PNG of the differences from the ground truth")
     p.add_argument("--json", default=None, metavar="PATH", help="write the score as JSON here")
+    p.add_argument("--trajectory-png", default=None, metavar="PATH",
+                   help="PNG of the robot's whole path, numbered where each activation ended (red: no result)")
     p.add_argument("--max-activations", type=int, default=None, metavar="A",
                    help="activation budget (default 30 per office + 60)")
     p.add_argument("--max-steps", type=int, default=None, metavar="S",
@@ -112,8 +114,11 @@ def explore_building(seed: int, offices: int = DEFAULT_OFFICES, start: str = "O1
         world.reset_robot(*office_start_pose(plan, start, pose_seed))
         body = _PoseLog(SimBody(world), world)
         writes: list = []
+        ends: list[tuple[int, int, bool]] = []      # (pose index, activation number, recorded something)
 
         def events(e):
+            if e.kind == "activation":
+                ends.append((len(body.poses) - 1, e.index, bool(e.ok)))
             if e.kind == "wrote":
                 writes.append((e.place, list(e.frames), list(e.regions)))
             if on_event:
@@ -132,14 +137,16 @@ def explore_building(seed: int, offices: int = DEFAULT_OFFICES, start: str = "O1
                  failed=res.failed, conflicts=res.conflicts, landmarks_written=len(res.memory),
                  landmark_places=table)
     score["_objects"] = {"graph": res.graph, "memory": res.memory, "plan": plan, "truth": truth,
-                         "trajectory": [p[:2] for p in body.poses]}
+                         "trajectory": [p[:2] for p in body.poses],
+                         "marks": [(*body.poses[i][:2], str(n), ok) for i, n, ok in ends]}
     return score
 
 
 def _print_event(e) -> None:
     if e.kind == "activation":
         u, b, v = e.triplet
-        print(f"  {e.index:4d} {b:4s} {u} -> {v}  {e.steps} steps{'' if e.ok else '  (no result)'}", flush=True)
+        print(f"  {e.index:4d} {b:4s} {u} -> {v}  {e.steps} steps{'' if e.ok else '  (no result)'}"
+              f"{'  ' + e.detail if e.detail else ''}", flush=True)
     elif e.kind in ("lost", "relocalised"):
         print(f"  {e.index:4d} {e.kind} {e.place or ''} {e.detail}", flush=True)
     elif e.kind == "wrote":
@@ -154,7 +161,7 @@ def run(args: argparse.Namespace) -> int:
         v = getattr(args, flag)
         if v is not None and v < 1:
             raise BehavenavError(f"--{flag.replace('_', '-')} must be >= 1, got {v}")
-    for flag in ("graph_out", "memory_out", "png", "json"):   # fail now, not after minutes of exploring
+    for flag in ("graph_out", "memory_out", "png", "json", "trajectory_png"):   # fail now, not after minutes of exploring
         out = getattr(args, flag)
         if out:
             try:
@@ -186,6 +193,12 @@ def run(args: argparse.Namespace) -> int:
         from sim.graph_diff_png import save_graph_diff_png
         save_graph_diff_png(objs["plan"], objs["truth"], score, args.png)
         print(f"differences: {args.png}")
+    if args.trajectory_png:
+        from sim.map_png import save_map_png
+        save_map_png(objs["plan"], args.trajectory_png, trajectory=objs["trajectory"], marks=objs["marks"],
+                     title=f"exploration of seed {args.seed}: {score['activations']} activations, "
+                           f"{score['steps']} steps (numbers: where each tried behavior ended)")
+        print(f"trajectory: {args.trajectory_png}")
     if args.json:
         from agent.reports import write_json_report
         write_json_report(args.json, score, default=str)

@@ -45,6 +45,7 @@ from typing import Callable
 import networkx as nx
 import numpy as np
 
+from agent.executor import CF_EDGE_AFTER_M
 from agent.guided import GraphRecorder
 from agent.observation import Body, Observation
 from agent.perception import LandmarkMemory, PlaceDetector
@@ -67,6 +68,7 @@ RELABEL_JUNCTIONS = False           # off: io fails often enough that offices we
 MAX_WANDERS = 30                    # walks to find a way to untried behaviors that the graph cannot reach yet
 TURN_OMEGA = 1.0                    # rad/s of the scripted turns
 CONTROL_DT = 0.1
+DOOR_ON_M = CF_EDGE_AFTER_M         # metres on after a door's picture passed (see Explorer._cf_on)
 LOOK_AHEAD_M = 1.3                  # a passing picture is this far ahead when it leaves the view
 LOOK_SPEED = 0.5                    # m/s of the scripted look's straight moves
 LOOK_ANGLES = (-0.2, 0.0, 0.2)      # rad about facing the wall: the frontal views written for a new picture
@@ -250,6 +252,7 @@ class Explorer:
         self.tries: Counter = Counter()
         self.impossible: set[tuple[str, str]] = set()
         self._names = 0
+        self.driven_on = 0.0                # metres the last door's cf went on past the picture (_cf_on)
 
     # ---------------------------------------------------------------- budget
     def _spent(self) -> str | None:
@@ -288,7 +291,8 @@ class Explorer:
         """Frontal views of a picture just passed on ``side``: the scripted look (on until abeam of it,
         face the wall, back off a little, three views, and the same moves undone to where it stood)."""
         turn = math.pi / 2 if side == "left" else -math.pi / 2
-        self._straight(LOOK_AHEAD_M)
+        ahead = LOOK_AHEAD_M - self.driven_on      # the cf has gone on past where the picture left the view
+        self._straight(ahead)
         self._rotate(turn)
         self._straight(-LOOK_BACK_M)
         self._rotate(LOOK_ANGLES[0])
@@ -304,13 +308,14 @@ class Explorer:
         self._rotate(-LOOK_ANGLES[-1])
         self._straight(LOOK_BACK_M)
         self._rotate(-turn)
-        self._straight(-LOOK_AHEAD_M)
+        self._straight(-ahead)
         return views, steps, votes
 
     def _open_cf(self, ignore: set[str] = frozenset()) -> CfEnd:
         """Follow the corridor until the next decision point, whatever it is (module docstring);
         pictures in ``ignore`` (those of the place it starts at) do not count."""
         beh = self._behavior("cf")
+        self.driven_on = 0.0
         tracker = Tracker(self.eyes.cols)
         types: deque[str] = deque(maxlen=PD_WINDOW)
         still, prev = 0, None
@@ -335,6 +340,7 @@ class Explorer:
                 found = [seen]
                 if seen.side in ("left", "right"):
                     found += self._facing(look, seen.side)
+                    self._cf_on(beh, DOOR_ON_M)
                 return CfEnd("door" if seen.side != "ahead" else "ahead", found, k)
             fb = self.body.act(*beh.act(obs.gray))
             self.steps += 1
@@ -345,6 +351,21 @@ class Explorer:
             if still >= NO_PROGRESS_STEPS:
                 return CfEnd("dead end", [], k)
         return CfEnd("timeout", [], CF_LIMIT)
+
+    def _cf_on(self, beh, metres: float) -> None:
+        """Go on along the corridor for ``metres`` of own odometry, as the executor does after a door's
+        picture passed: it hangs 0.85 m before or past its door, so the door is then 0.15-1.85 m ahead,
+        where io starts (without this the door was 0.85 or 2.55 m ahead, and io failed from 2.55)."""
+        done = 0.0
+        self.driven_on = 0.0
+        while done < metres:
+            vx, vy, om = beh.act(self.body.observe().gray)
+            fb = self.body.act(vx, vy, om)
+            self.steps += 1
+            done += math.hypot(vx, vy) * CONTROL_DT
+            self.driven_on = done
+            if fb.collided:
+                break
 
     def _facing(self, look: Look, side: str) -> list[Sighting]:
         """A picture near the other edge of the same frame: the door facing the one just passed."""
@@ -432,6 +453,7 @@ class Explorer:
         kind = self.rec.graph.nodes[here]["kind"]
         start_steps = self.steps
         result: str | None = None
+        why = ""                                  # how a cf that recorded nothing ended
         if behavior in ("ool", "oor"):
             if self._execute(here, behavior, "?door", "point"):
                 side = "left" if behavior == "ool" else "right"
@@ -448,7 +470,9 @@ class Explorer:
             node = self._node_of(end)
             if node is not None and self.rec.resolve(node) != self.rec.resolve(here):
                 result = self.rec.add(here, "cf", node)
-            elif end.kind == "dead end":
+            else:
+                why = f"{end.kind} after {end.steps} steps" + (" at the place it started" if node else "")
+            if result is None and end.kind == "dead end":
                 self.impossible.add((here, "cf"))
                 self._turn_round()
         else:                                     # ch*, cc*: into a corridor start, then on to what follows
@@ -465,7 +489,8 @@ class Explorer:
         elif self.tries[(here, behavior)] >= TRIES:
             self.impossible.add((self.rec.resolve(here), behavior))
         self.on_event(ExploreEvent("activation", self.activations, behavior,
-                                   (here, behavior, result or "?"), self.steps - start_steps, result is not None))
+                                   (here, behavior, result or "?"), self.steps - start_steps, result is not None,
+                                   detail=why))
         _ = kind
         return result
 

@@ -124,15 +124,18 @@ class _Canvas:
 
 def save_map_png(plan: FloorPlan, path: str | Path, graph=None,
                  trajectory: Sequence[tuple[float, float]] | None = None,
-                 scale_px_per_m: float | None = None, title: str | None = None) -> Path:
+                 scale_px_per_m: float | None = None, title: str | None = None,
+                 marks: Sequence[tuple[float, float, str, bool]] | None = None) -> Path:
     """Draw ``plan`` from above and save it as PNG at ``path``; returns the path.
 
     ``graph``: a behavioral graph whose nodes carry ``x``/``y`` (as :func:`agent.ground_truth.behavioral_graph`
     makes them) to overlay; ``trajectory``: (x, y) points to draw as a path; ``scale_px_per_m``: pixels per
-    metre (default: :func:`auto_scale`).
+    metre (default: :func:`auto_scale`); ``marks``: (x, y, label, ok) points labelled on the path (e.g.
+    where each behavior activation ended; not ok ones in red).
     """
     path = Path(path)
-    img = render_map(plan, graph=graph, trajectory=trajectory, scale_px_per_m=scale_px_per_m, title=title)
+    img = render_map(plan, graph=graph, trajectory=trajectory, scale_px_per_m=scale_px_per_m, title=title,
+                     marks=marks)
     try:
         img.save(path, format="PNG", optimize=False)
     except (OSError, ValueError) as exc:
@@ -141,7 +144,8 @@ def save_map_png(plan: FloorPlan, path: str | Path, graph=None,
 
 
 def render_map(plan: FloorPlan, graph=None, trajectory: Sequence[tuple[float, float]] | None = None,
-               scale_px_per_m: float | None = None, title: str | None = None) -> Image.Image:
+               scale_px_per_m: float | None = None, title: str | None = None,
+               marks: Sequence[tuple[float, float, str, bool]] | None = None) -> Image.Image:
     """The picture :func:`save_map_png` saves, as a PIL image."""
     scale = auto_scale(plan) if scale_px_per_m is None else float(scale_px_per_m)
     if not math.isfinite(scale) or scale <= 0:
@@ -175,6 +179,8 @@ def render_map(plan: FloorPlan, graph=None, trajectory: Sequence[tuple[float, fl
         _draw_graph(draw, cv, graph)
     if trajectory is not None:
         _draw_trajectory(draw, cv, trajectory)
+    if marks:
+        _draw_marks(draw, cv, marks, _font(max(10, text_px - 2), bold=True))
     # header: title, then the legend
     y = margin - 4
     for line in header_lines:
@@ -467,6 +473,16 @@ def _draw_trajectory(draw: ImageDraw.ImageDraw, cv: _Canvas, trajectory: Iterabl
     draw.ellipse([sx - r, sy - r, sx + r, sy + r], fill=(0, 170, 0), outline=(255, 255, 255), width=2)
     ex, ey = pts[-1]
     draw.rectangle([ex - r, ey - r, ex + r, ey + r], fill=(210, 0, 0), outline=(255, 255, 255), width=2)
+
+
+def _draw_marks(draw: ImageDraw.ImageDraw, cv: _Canvas, marks, font) -> None:
+    r = max(2.0, 0.1 * cv.s)
+    for x, y, label, ok in marks:
+        px, py = cv.px(float(x), float(y))
+        colour = (0, 90, 200) if ok else (220, 0, 0)
+        draw.ellipse([px - r, py - r, px + r, py + r], fill=colour)
+        draw.text((px + r + 1, py), str(label), fill=colour, font=font, anchor="lm",
+                  stroke_width=2, stroke_fill=(255, 255, 255))
 
 
 def _draw_scale_bar(draw: ImageDraw.ImageDraw, cv: _Canvas, y: int, font) -> None:

@@ -211,6 +211,19 @@ def test_trajectory_is_drawn(tmp_path):
         render_map(plan, trajectory=[(1.0, "north")])
 
 
+def test_marks_are_drawn_red_when_not_ok():
+    """Exploration's trajectory picture numbers where activations ended; a failed one is red."""
+    plan = generate(3)
+    c = plan.corridors[0]
+    x, y = c.point((c.s0 + c.s1) / 2)
+    plain = render_map(plan)
+    ok = render_map(plan, marks=[(x, y, "7", True)])
+    bad = render_map(plan, marks=[(x, y, "7", False)])
+    assert plain.tobytes() != ok.tobytes() != bad.tobytes()
+    red = lambda img: sum(1 for p in img.getdata() if p == (220, 0, 0))
+    assert red(bad) > red(ok) == red(plain)
+
+
 def test_120_offices_stay_under_the_size_limit(tmp_path):
     plan = generate(11, offices=120)
     out = save_map_png(plan, tmp_path / "big.png", graph=behavioral_graph(plan))

@@ -122,3 +122,39 @@ def test_cli_errors_are_one_line(argv, words, capsys):
     assert main(["explore", *argv]) == 2
     err = capsys.readouterr().err.strip()
     assert words in err and "\n" not in err and "Traceback" not in err
+
+
+class _LogBody:
+    """Records every command; sees a blank frame."""
+
+    def __init__(self):
+        self.commands = []
+
+    def observe(self):
+        from agent.observation import Observation
+        return Observation(RGB, np.zeros((120, 160), np.uint8))
+
+    def act(self, vx, vy, omega):
+        from agent.observation import Feedback
+        self.commands.append((vx, vy, omega))
+        return Feedback(collided=False)
+
+
+class _Ahead:
+    def act(self, gray):
+        return 0.5, 0.0, 0.0
+
+
+def test_after_a_door_the_cf_goes_on_and_the_look_comes_back_to_where_it_stood():
+    """A door's picture passed: the cf goes on DOOR_ON_M (the door is then where io starts); the look
+    at the picture then goes only the rest of the way to abeam of it and returns to the same spot."""
+    from agent.explore import CONTROL_DT, DOOR_ON_M, LOOK_AHEAD_M
+    body = _LogBody()
+    ex = Explorer(body)
+    ex._cf_on(_Ahead(), DOOR_ON_M)
+    assert ex.driven_on == pytest.approx(DOOR_ON_M, abs=0.05) and ex.steps == len(body.commands)
+    on = len(body.commands)
+    ex._look_at("left")
+    forward = [vx * CONTROL_DT for vx, _, om in body.commands[on:] if om == 0.0]
+    assert max(np.cumsum(forward)) == pytest.approx(LOOK_AHEAD_M - DOOR_ON_M, abs=0.06)
+    assert sum(forward) == pytest.approx(0.0, abs=1e-9)
