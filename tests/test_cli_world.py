@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 from PIL import Image
 
@@ -220,7 +221,7 @@ def test_marks_are_drawn_red_when_not_ok():
     ok = render_map(plan, marks=[(x, y, "7", True)])
     bad = render_map(plan, marks=[(x, y, "7", False)])
     assert plain.tobytes() != ok.tobytes() != bad.tobytes()
-    red = lambda img: sum(1 for p in img.getdata() if p == (220, 0, 0))
+    red = lambda img: int((np.asarray(img) == (220, 0, 0)).all(axis=2).sum())
     assert red(bad) > red(ok) == red(plain)
 
 
