@@ -340,7 +340,7 @@ class Explorer:
                 found = [seen]
                 if seen.side in ("left", "right"):
                     found += self._facing(look, seen.side)
-                    self._cf_on(beh, DOOR_ON_M)
+                    self.driven_on = self._cf_on(beh, DOOR_ON_M)
                 return CfEnd("door" if seen.side != "ahead" else "ahead", found, k)
             fb = self.body.act(*beh.act(obs.gray))
             self.steps += 1
@@ -352,20 +352,20 @@ class Explorer:
                 return CfEnd("dead end", [], k)
         return CfEnd("timeout", [], CF_LIMIT)
 
-    def _cf_on(self, beh, metres: float) -> None:
+    def _cf_on(self, beh, metres: float) -> float:
         """Go on along the corridor for ``metres`` of own odometry, as the executor does after a door's
         picture passed: it hangs 0.85 m before or past its door, so the door is then 0.15-1.85 m ahead,
-        where io starts (without this the door was 0.85 or 2.55 m ahead, and io failed from 2.55)."""
+        where io starts (without this the door was 0.85 or 2.55 m ahead, and io failed from 2.55).
+        Returns the metres driven (less at a wall)."""
         done = 0.0
-        self.driven_on = 0.0
         while done < metres:
             vx, vy, om = beh.act(self.body.observe().gray)
             fb = self.body.act(vx, vy, om)
             self.steps += 1
             done += math.hypot(vx, vy) * CONTROL_DT
-            self.driven_on = done
             if fb.collided:
                 break
+        return done
 
     def _facing(self, look: Look, side: str) -> list[Sighting]:
         """A picture near the other edge of the same frame: the door facing the one just passed."""

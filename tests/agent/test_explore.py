@@ -151,7 +151,7 @@ def test_after_a_door_the_cf_goes_on_and_the_look_comes_back_to_where_it_stood()
     from agent.explore import CONTROL_DT, DOOR_ON_M, LOOK_AHEAD_M
     body = _LogBody()
     ex = Explorer(body)
-    ex._cf_on(_Ahead(), DOOR_ON_M)
+    ex.driven_on = ex._cf_on(_Ahead(), DOOR_ON_M)
     assert ex.driven_on == pytest.approx(DOOR_ON_M, abs=0.05) and ex.steps == len(body.commands)
     on = len(body.commands)
     ex._look_at("left")
