@@ -45,7 +45,7 @@ from typing import Callable
 import networkx as nx
 import numpy as np
 
-from agent.executor import CF_EDGE_AFTER_M
+from agent.executor import CF_EDGE_AFTER_M, Executor
 from agent.guided import GraphRecorder
 from agent.observation import Body, Observation
 from agent.perception import LandmarkMemory, PlaceDetector
@@ -431,7 +431,6 @@ class Explorer:
 
     def _execute(self, here: str, behavior: str, target: str, kind: str) -> bool:
         """One activation with the executor's stop rules (oo, io, oio, ch, cc), on a scratch graph."""
-        from agent.executor import Executor
         g = self.rec.graph.copy()
         if here not in g:
             g.add_node(here, kind="office")
@@ -580,7 +579,6 @@ class Explorer:
         return None if best is None else (best[1], best[2])
 
     def _navigate(self, here: str, plan: list) -> str | None:
-        from agent.executor import Executor
         ex = Executor(self.body, self.rec.graph, self.memory, weights=self.weights, pd=self.pd,
                       should_stop=self.should_stop)
         res = ex.run(plan, here)
