@@ -151,6 +151,8 @@ def _print_event(e) -> None:
         print(f"  {e.index:4d} {e.kind} {e.place or ''} {e.detail}", flush=True)
     elif e.kind == "wrote":
         print(f"  {e.index:4d} wrote {e.place}", flush=True)
+    elif e.kind == "surveyed":
+        print(f"  {e.index:4d} hall mouth {e.place}: exits {e.detail}", flush=True)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -17,6 +17,9 @@ How it recognises places (all from images):
 * a picture the memory does not recognise (its score at the picture's image region is below lmpd's
   unknown score) is written as a new place ``L<n>`` from the views in which it was tracked;
 * a hall mouth is where ``pd`` says hall steadily; its own picture hangs on the far wall;
+* a hall mouth's exits: every exit's picture hangs on the wall facing it, so the first time it reaches
+  a mouth the robot turns on the spot to look at the side walls and the far one (``_survey_hall``)
+  and tries only the ch behaviors whose exits are there;
 * a junction arrival is a big picture straight ahead (wall ahead), approached from afar.  A junction
   picture on the right-hand wall (the corridor goes on) looks like an office door's; re-labelling a
   door point whose office cannot be entered as a junction (``RELABEL_JUNCTIONS``) is off, because
@@ -34,6 +37,8 @@ picture was in view when each ``L<n>`` was written.
 
 Budgets: at most ``max_activations`` activations and ``max_steps`` control steps per building; every
 (place, behavior) is tried at most ``TRIES`` times; what is left untried is reported, not retried.
+When no known way leads to what is left, the robot walks: up to ``MAX_WANDERS`` behaviors picked at
+random where it stands, recorded as any other, which can open new ways.
 """
 from __future__ import annotations
 
@@ -49,7 +54,7 @@ from agent.executor import CF_EDGE_AFTER_M, Executor
 from agent.guided import GraphRecorder
 from agent.observation import Body, Observation
 from agent.perception import LandmarkMemory, PlaceDetector
-from agent.perception_models import PICTURE_PROB
+from agent.perception_models import FOV_DEG, PICTURE_PROB
 
 START = "start"                     # the key of the start office until its picture is known
 OBJ_MIN = PICTURE_PROB              # sigmoid(objectness) of a region that shows a picture
@@ -66,6 +71,7 @@ WRITE_VIEWS = 4                     # views of a new picture written to the memo
 TRIES = 2
 RELABEL_JUNCTIONS = False           # off: io fails often enough that offices were re-labelled junctions
 MAX_WANDERS = 30                    # walks to find a way to untried behaviors that the graph cannot reach yet
+WANDER_SEED = 0                     # the walks pick their behaviors at random (seeded: runs repeat)
 TURN_OMEGA = 1.0                    # rad/s of the scripted turns
 CONTROL_DT = 0.1
 DOOR_ON_M = CF_EDGE_AFTER_M         # metres on after a door's picture passed (see Explorer._cf_on)
@@ -74,6 +80,20 @@ LOOK_SPEED = 0.5                    # m/s of the scripted look's straight moves
 LOOK_ANGLES = (-0.2, 0.0, 0.2)      # rad about facing the wall: the frontal views written for a new picture
 LOOK_BACK_M = 0.5                   # back away from the wall first: at ~1.5 m frontal views of one picture
                                     # score 7-17 against its keys, other pictures below 2.1 (unknown: 5.6)
+# The hall survey (Explorer._survey_hall).  Every hall exit has its picture on the wall facing it, so
+# from a mouth a picture on the right-hand wall means an exit on the left and vice versa; the far
+# wall's picture hangs centred unless an exit opens there (then 1.8 m to its right, 11-15 deg off the
+# robot's heading).  From where cf stops at a mouth, left-wall pictures lie 25-80 deg to the left and
+# right-wall ones 35-95 deg to the right (directions to the robot's heading, from the picture's image
+# column).  Those windows leave out the entrance wall's own picture (>= 100 deg left) and pictures in
+# the corridor beyond a far exit (< 10 deg).  Measured from 180 mouth poses of 20 val buildings
+# (3 depths, heading sd 4 deg): 174 exact, 6 with an extra ch kept, none with an exit dropped.
+SURVEY_RIGHT_DEG = (-60, -70, -80)      # headings of the looks at the right-hand wall (left positive)
+SURVEY_LEFT_DEG = (40, 50, 60)
+SURVEY_FAR_DEG = (-10, 0, 10)
+RIGHT_WALL_DEG = (-95, -35)             # where a right-hand wall's picture lies from the mouth
+LEFT_WALL_DEG = (25, 80)
+FAR_CENTRED_DEG = 7.0                   # a picture within this of straight ahead: centred, no exit there
 
 
 # ------------------------------------------------------------------------------------------ perception
@@ -205,7 +225,8 @@ def _majority(votes: Counter) -> str | None:
 class ExploreEvent:
     """One report of a running exploration: "activation" (a tried behavior and what it recorded),
     "wrote" (a new picture ``place`` written from views taken at the robot's steps ``frames``),
-    "navigate" (a plan run with the executor), "lost" / "relocalised"."""
+    "navigate" (a plan run with the executor), "lost" / "relocalised", "surveyed" (a new hall mouth's
+    exits, ``detail``)."""
     kind: str
     index: int
     behavior: str = ""
@@ -252,6 +273,7 @@ class Explorer:
         self.tries: Counter = Counter()
         self.impossible: set[tuple[str, str]] = set()
         self._names = 0
+        self.rng = np.random.default_rng(WANDER_SEED)
         self.driven_on = 0.0                # metres the last door's cf went on past the picture (_cf_on)
 
     # ---------------------------------------------------------------- budget
@@ -276,11 +298,13 @@ class Explorer:
             self.body.act(0.0, 0.0, TURN_OMEGA)
             self.steps += 1
 
-    def _rotate(self, angle: float) -> None:
+    def _rotate(self, angle: float) -> float:
+        """The scripted turn on the spot by ``angle`` rad, to whole control steps; returns the commanded angle."""
         n = int(round(abs(angle) / (TURN_OMEGA * CONTROL_DT)))
         for _ in range(n):
             self.body.act(0.0, 0.0, math.copysign(TURN_OMEGA, angle))
             self.steps += 1
+        return math.copysign(n * TURN_OMEGA * CONTROL_DT, angle)
 
     def _straight(self, metres: float) -> None:
         for _ in range(int(round(abs(metres) / (LOOK_SPEED * CONTROL_DT)))):
@@ -381,6 +405,48 @@ class Explorer:
         s.votes[self.eyes.identify(desc[:, keep], obj[:, keep])] += 1
         return [s]
 
+    # ---------------------------------------------------------------- halls
+    def _picture_directions(self, heading: float) -> list[float]:
+        """Directions (deg, left positive, to the heading the survey started at) of the pictures in the
+        current frame, the robot turned ``heading`` deg: one per run of image-region columns with a
+        region over OBJ_MIN, at the run's centre."""
+        import torch
+        _, obj = self.memory.detector._regions(self.body.observe().rgb)
+        cols = self.eyes.cols
+        on = (torch.sigmoid(obj[0]).numpy() >= OBJ_MIN).reshape(self.eyes.rows, cols).sum(0)
+        out, c = [], 0
+        while c < cols:
+            if on[c]:
+                c0 = c
+                while c < cols and on[c]:
+                    c += 1
+                w = on[c0:c]
+                centre = float((np.arange(c0, c) * w).sum() / w.sum())
+                out.append(heading + ((cols - 1) / 2 - centre) * FOV_DEG / cols)
+            c += 1
+        return out
+
+    def _survey_hall(self) -> set[str]:
+        """The ch behaviors a hall mouth allows, from the pictures on its walls (see SURVEY_RIGHT_DEG):
+        a T-shaped hall lacks one exit at each mouth, and a ch tried towards a wall drives to its step
+        limit and loses the robot.  Scripted turns on the spot; it ends facing the way it came in."""
+        seen: dict[str, list[float]] = {}
+        at = 0.0                                              # rad turned so far
+        for part, headings in (("far", SURVEY_FAR_DEG), ("right", SURVEY_RIGHT_DEG), ("left", SURVEY_LEFT_DEG)):
+            for h in headings:
+                at += self._rotate(math.radians(h) - at)
+                seen.setdefault(part, []).extend(self._picture_directions(math.degrees(at)))
+        self._rotate(-at)
+        exits = set()
+        if any(RIGHT_WALL_DEG[0] <= d <= RIGHT_WALL_DEG[1] for d in seen["right"]):
+            exits.add("chl")                                  # a right-wall picture faces a left exit
+        if any(LEFT_WALL_DEG[0] <= d <= LEFT_WALL_DEG[1] for d in seen["left"]):
+            exits.add("chr")
+        centred = any(abs(d) < FAR_CENTRED_DEG for d in seen["far"])
+        if len(exits) < 2 or not centred:                    # every hall has at least three exits
+            exits.add("chs")
+        return exits
+
     # ---------------------------------------------------------------- pictures -> names
     def _name_of(self, s: Sighting) -> str:
         """The memory place of a sighting: the majority vote, or a new place written from its views."""
@@ -422,6 +488,15 @@ class Explorer:
         return None
 
     # ---------------------------------------------------------------- one behavior
+    def _surveyed(self, node: str | None) -> str | None:
+        """``node``, a hall mouth that a cf from a corridor just reached the first time given its exits."""
+        if node is not None and self.rec.graph.nodes[node].get("kind") == "hall" \
+                and "exits" not in self.rec.graph.nodes[node]:
+            exits = self._survey_hall()
+            self.rec.graph.nodes[node]["exits"] = " ".join(sorted(exits))
+            self.on_event(ExploreEvent("surveyed", self.activations, place=node, detail=" ".join(sorted(exits))))
+        return node
+
     def _office(self, key: str) -> str:
         node = "office-" + key
         return self.rec.place(node, "office", **({} if key == START else {"landmark": key}))
@@ -466,7 +541,7 @@ class Explorer:
                 self._not_a_door(here, keys[0], side)
         elif behavior == "cf":
             end = self._open_cf(self._marks(here))
-            node = self._node_of(end)
+            node = self._surveyed(self._node_of(end))
             if node is not None and self.rec.resolve(node) != self.rec.resolve(here):
                 result = self.rec.add(here, "cf", node)
             else:
@@ -479,7 +554,7 @@ class Explorer:
                 start = self.rec.add(here, behavior, self.rec.anonymous("point", "start"))
                 self.activations += 1
                 end = self._open_cf()
-                node = self._node_of(end)
+                node = self._surveyed(self._node_of(end))
                 result = self.rec.add(start, "cf", node) if node is not None else None
         self._learn_start_office()
         if result is not None:
@@ -539,7 +614,7 @@ class Explorer:
         if kind == "office":
             return ["oor", "ool"]
         if kind == "hall":
-            return ["chs", "chl", "chr"]
+            return [b for b in ("chs", "chl", "chr") if b in a.get("exits", "chs chl chr").split()]
         if kind == "junction":
             return ["ccc", "ccl", "ccr"]
         sides = set((a.get("doors") or {}).values())
@@ -577,6 +652,18 @@ class Explorer:
             if best is None or key < best[0]:
                 best = (key, plan, (node, b))
         return None if best is None else (best[1], best[2])
+
+    def _wander(self, here: str, arrived_by: str | None) -> tuple[str | None, str | None]:
+        """One step of a walk: a behavior picked at random among those ``here`` allows (tried before or
+        not, but not ruled out), run and recorded as any other.  The walk must move: before, a robot in
+        a hall that only recognised the hall's picture "relocalised" there without moving, again and
+        again until the walks were used up.  Offices are entered only from a door reached by cf."""
+        options = [b for b in self._options(here) if (here, b) not in self.impossible
+                   and (b not in ("iol", "ior") or arrived_by == "cf")]
+        if not options:
+            return None, None
+        behavior = options[int(self.rng.integers(len(options)))]
+        return self._try(here, behavior), behavior
 
     def _navigate(self, here: str, plan: list) -> str | None:
         ex = Executor(self.body, self.rec.graph, self.memory, weights=self.weights, pd=self.pd,
@@ -627,7 +714,8 @@ class Explorer:
                 if wanders > MAX_WANDERS:             # walk the corridors to find a way to them
                     stopped = "unreachable"
                     break
-                at, why = None, "no known way to the untried behaviors"
+                at, arrived_by = self._wander(here, arrived_by)
+                why = "no known way to the untried behaviors"
             else:
                 plan, (node, behavior) = nxt
                 at = self._navigate(here, plan) if plan else here

@@ -48,7 +48,7 @@ import torch.nn as nn
 import torch.nn.functional as F
 
 from agent.vocabulary import PLACE_TYPES
-from sim.robot import IMAGE_HEIGHT, IMAGE_WIDTH
+from sim.robot import FOV_DEG, IMAGE_HEIGHT, IMAGE_WIDTH  # FOV_DEG: for the explorer, which imports nothing from sim
 
 #: The landmark net's region grid on a full IMAGE_HEIGHT x IMAGE_WIDTH image (four stride-2 stages).
 STRIDE = 16

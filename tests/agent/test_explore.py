@@ -158,3 +158,62 @@ def test_after_a_door_the_cf_goes_on_and_the_look_comes_back_to_where_it_stood()
     forward = [vx * CONTROL_DT for vx, _, om in body.commands[on:] if om == 0.0]
     assert max(np.cumsum(forward)) == pytest.approx(LOOK_AHEAD_M - DOOR_ON_M, abs=0.06)
     assert sum(forward) == pytest.approx(0.0, abs=1e-9)
+
+
+def test_the_hall_survey_finds_the_exits_of_each_mouth_and_turns_back():
+    """At each mouth of a T-shaped hall the survey keeps only the ch behaviors whose exits exist (the
+    pictures on the side walls face the exits opposite them; the far one hangs centred where no exit
+    opens), and the robot ends facing the way it came in, on the spot."""
+    import math
+    import torch
+    from sim.body import SimBody
+    from sim.floorplan import HALL_HALF, OPPOSITE, SIDE_VEC, generate
+    from sim.world import World
+    torch.set_num_threads(1)
+    plan = generate(500000, 8)
+    (hall,) = plan.halls
+    assert len(hall.exits) == 3
+    world = World(plan)
+    left_of = {"n": "w", "w": "s", "s": "e", "e": "n"}            # the robot's left, heading n/w/s/e
+    try:
+        for side in hall.exits:
+            far = OPPOSITE[side]
+            truth = {b for b, s in (("chs", far), ("chl", left_of[far]), ("chr", OPPOSITE[left_of[far]]))
+                     if s in hall.exits}
+            (cx, cy), (sx, sy) = hall.rect.center, SIDE_VEC[side]
+            yaw = math.atan2(-sy, -sx)
+            world.reset_robot(cx + sx * (HALL_HALF - 0.3), cy + sy * (HALL_HALF - 0.3), yaw)
+            start = world.pose()
+            ex = Explorer(SimBody(world))
+            assert ex._survey_hall() == truth, side
+            assert world.pose() == pytest.approx(start, abs=1e-6) and ex.steps > 0
+    finally:
+        world.close()
+
+
+def test_a_surveyed_hall_mouth_offers_only_its_exits():
+    ex = Explorer(_NoBody())
+    ex.rec.place("L5", "hall", landmark="L5", exits="chl chr")
+    ex.rec.place("L6", "hall", landmark="L6")                       # not surveyed: every way is tried
+    todo = set(ex._todo())
+    assert {b for n, b in todo if n == "L5"} == {"chl", "chr"}
+    assert {b for n, b in todo if n == "L6"} == {"chs", "chl", "chr"}
+
+
+def test_a_walk_runs_a_behavior_the_place_allows():
+    """With no known way to what is left, the walk moves: it runs one of the behaviors the place allows
+    (a surveyed hall's exits, never one ruled out; a door's office only when cf brought it there)."""
+    ex = Explorer(_NoBody())
+    ran = []
+    ex._try = lambda here, b: ran.append((here, b)) or "somewhere"
+    ex.rec.place("L5", "hall", landmark="L5", exits="chl chr chs")
+    ex.impossible.add(("L5", "chs"))
+    door = ex.rec.door({"L1": "left"})
+    for _ in range(20):
+        assert ex._wander("L5", None)[0] == "somewhere"
+        ex._wander(door, "oor")
+    assert {b for h, b in ran if h == "L5"} == {"chl", "chr"}
+    assert {b for h, b in ran if h == door} == {"cf"}
+    assert ex._wander(door, "cf")[1] in ("iol", "cf")
+    ex.impossible |= {("L5", "chl"), ("L5", "chr")}
+    assert ex._wander("L5", None) == (None, None)
