@@ -294,9 +294,7 @@ class Explorer:
 
     def _turn_round(self) -> None:
         """The scripted turn on the spot by half a circle (own commanded rotation only)."""
-        for _ in range(int(round(math.pi / (TURN_OMEGA * CONTROL_DT)))):
-            self.body.act(0.0, 0.0, TURN_OMEGA)
-            self.steps += 1
+        self._rotate(math.pi)
 
     def _rotate(self, angle: float) -> float:
         """The scripted turn on the spot by ``angle`` rad, to whole control steps; returns the commanded angle."""
@@ -411,20 +409,13 @@ class Explorer:
         current frame, the robot turned ``heading`` deg: one per run of image-region columns with a
         region over OBJ_MIN, at the run's centre."""
         import torch
+        from scipy import ndimage
         _, obj = self.memory.detector._regions(self.body.observe().rgb)
         cols = self.eyes.cols
         on = (torch.sigmoid(obj[0]).numpy() >= OBJ_MIN).reshape(self.eyes.rows, cols).sum(0)
-        out, c = [], 0
-        while c < cols:
-            if on[c]:
-                c0 = c
-                while c < cols and on[c]:
-                    c += 1
-                w = on[c0:c]
-                centre = float((np.arange(c0, c) * w).sum() / w.sum())
-                out.append(heading + ((cols - 1) / 2 - centre) * FOV_DEG / cols)
-            c += 1
-        return out
+        runs, n = ndimage.label(on)
+        centres = ndimage.center_of_mass(on, runs, range(1, n + 1))      # weighted by regions per column
+        return [heading + ((cols - 1) / 2 - float(c)) * FOV_DEG / cols for (c,) in centres]
 
     def _survey_hall(self) -> set[str]:
         """The ch behaviors a hall mouth allows, from the pictures on its walls (see SURVEY_RIGHT_DEG):
@@ -492,9 +483,9 @@ class Explorer:
         """``node``, a hall mouth that a cf from a corridor just reached the first time given its exits."""
         if node is not None and self.rec.graph.nodes[node].get("kind") == "hall" \
                 and "exits" not in self.rec.graph.nodes[node]:
-            exits = self._survey_hall()
-            self.rec.graph.nodes[node]["exits"] = " ".join(sorted(exits))
-            self.on_event(ExploreEvent("surveyed", self.activations, place=node, detail=" ".join(sorted(exits))))
+            exits = " ".join(sorted(self._survey_hall()))
+            self.rec.graph.nodes[node]["exits"] = exits
+            self.on_event(ExploreEvent("surveyed", self.activations, place=node, detail=exits))
         return node
 
     def _office(self, key: str) -> str:
