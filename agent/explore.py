@@ -14,9 +14,13 @@ How it recognises places (all from images):
 * a decision point along a corridor is where a picture passes out of view at the side (the executor's
   stop rule, with "some picture" for "the target's picture"); the picture's side says on which side
   of travel its office lies; a second picture then near the other edge is a facing door (one point);
-* a picture the memory does not recognise (its score at the picture's image region is below lmpd's
-  unknown score) is written as a new place ``L<n>`` from the views in which it was tracked;
-* a hall mouth is where ``pd`` says hall steadily; its own picture hangs on the far wall;
+* a picture is known when at least two of the views in which it was tracked name the same memory
+  place, more than the views that name none (``_recognised``); else a picture passed at the side is
+  looked at face on, and one still not recognised is written as a new place ``L<n>``;
+* a hall mouth is where ``pd`` says hall steadily; its own picture hangs on the far wall, and is named
+  from the views in which it was tracked on the way in; a known hall's picture passed at the side is
+  not an office door;
+* an io that says it is in an office is checked by looking round (``_in_office``);
 * a hall mouth's exits: every exit's picture hangs on the wall facing it, so the first time it reaches
   a mouth the robot turns on the spot to look at the side walls and the far one (``_survey_hall``)
   and tries only the ch behaviors whose exits are there;
@@ -68,6 +72,7 @@ CF_LIMIT = 350                      # control steps of one open-ended cf
 NO_PROGRESS_STEPS = 25
 IMAGE_STILL = 1.5
 WRITE_VIEWS = 4                     # views of a new picture written to the memory
+NAME_VOTES = 2                      # views that must name a known picture (see _recognised)
 TRIES = 2
 RELABEL_JUNCTIONS = False           # off: io fails often enough that offices were re-labelled junctions
 MAX_WANDERS = 30                    # walks to find a way to untried behaviors that the graph cannot reach yet
@@ -94,6 +99,11 @@ SURVEY_FAR_DEG = (-10, 0, 10)
 RIGHT_WALL_DEG = (-95, -35)             # where a right-hand wall's picture lies from the mouth
 LEFT_WALL_DEG = (25, 80)
 FAR_CENTRED_DEG = 7.0                   # a picture within this of straight ahead: centred, no exit there
+# An io that says it is in is checked by looking round (Explorer._in_office): pd on CHECK_HEADINGS headings
+# 45 deg apart.  From 48 office poses of 8 val buildings 6-7 of the 8 views said office, from 81 corridor
+# and hall poses 0-1 did (a hall or corridor wall seen at arm's length is what makes io's own pd stop wrong).
+CHECK_HEADINGS = 8
+CHECK_OFFICE_NEED = 4
 
 
 # ------------------------------------------------------------------------------------------ perception
@@ -220,6 +230,15 @@ def _majority(votes: Counter) -> str | None:
     return max(known, key=lambda nc: nc[1])[0] if known else None
 
 
+def _recognised(votes: Counter, need: int = NAME_VOTES) -> str | None:
+    """The known picture that the votes name: at least ``need`` votes, more than "unknown" got.  One vote
+    is not enough: a picture not yet in the memory gets a known name in about a quarter of its views,
+    and a single such vote (a facing door seen in one frame, a hall reached in one) put the robot at the
+    wrong place and corrupted the graph from there on."""
+    best = _majority(votes)
+    return best if best is not None and votes[best] >= need and votes[best] > votes[None] else None
+
+
 # ------------------------------------------------------------------------------------------ events
 @dataclass
 class ExploreEvent:
@@ -341,6 +360,7 @@ class Explorer:
         tracker = Tracker(self.eyes.cols)
         types: deque[str] = deque(maxlen=PD_WINDOW)
         still, prev = 0, None
+        halls = self._hall_pictures()
         for k in range(CF_LIMIT):
             obs = self.body.observe()
             look = self.eyes.look(obs)
@@ -348,12 +368,17 @@ class Explorer:
             if sum(t == "hall" for t in types) >= PD_NEED:
                 s = Sighting("hall")
                 if look.region is not None:
+                    t = tracker.track                 # the far picture, tracked on the way in: more views
+                    if t is not None and tracker.last_col is not None and abs(look.column - tracker.last_col) <= 2:
+                        s = Sighting("hall", list(t.views), Counter(t.votes), list(t.steps), list(t.sizes))
                     s.views.append((look.rgb, look.centre))
                     s.steps.append(self.steps)
+                    s.sizes.append(look.size)
                     s.votes[look.place] += 1
                 return CfEnd("hall", [s] if s.views else [], k)
             seen = tracker.update(look, self.steps)
-            if seen is not None and _majority(seen.votes) in ignore:
+            if seen is not None and (_majority(seen.votes) in ignore
+                                     or (seen.side in ("left", "right") and _recognised(seen.votes) in halls)):
                 seen = None
             if seen is not None and sum(t == "hall" for t in types) >= 2:
                 seen.side = "hall"                    # the hall's own picture, on its far wall
@@ -438,16 +463,32 @@ class Explorer:
             exits.add("chs")
         return exits
 
+    def _in_office(self) -> bool:
+        """Whether the robot stands in an office: pd looking round on the spot (see CHECK_HEADINGS).
+        An io that stopped facing a hall's wall "entered" an office that was not there, and every
+        triplet built on that office was wrong."""
+        office, at = 0, 0.0
+        for k in range(CHECK_HEADINGS):
+            at += self._rotate(2 * math.pi * k / CHECK_HEADINGS - at)
+            office += self.pd.predict(self.body.observe().gray) == "office"
+        self._rotate(2 * math.pi - at)                       # on round to about the heading it had
+        return office >= CHECK_OFFICE_NEED
+
+    def _hall_pictures(self) -> set[str]:
+        """The pictures of the hall mouths found so far: one passed at the side is not an office door."""
+        return {a["landmark"] for _, a in self.rec.graph.nodes(data=True)
+                if a.get("kind") == "hall" and a.get("landmark")}
+
     # ---------------------------------------------------------------- pictures -> names
     def _name_of(self, s: Sighting) -> str:
         """The memory place of a sighting: the majority vote, or a new place written from its views."""
-        if _majority(s.votes):     # lmpd makes next to no false detections: one vote names a known picture
-            return _majority(s.votes)
+        if _recognised(s.votes):
+            return _recognised(s.votes)
         more, at = [], []
         if s.side in ("left", "right"):            # passing views are oblique: look at it face on first
             more, at, votes = self._look_at(s.side)
-            if _majority(votes):
-                return _majority(votes)
+            if _recognised(votes):
+                return _recognised(votes)
         self._names += 1
         name = f"L{self._names}"
         n_track = 2 if s.side in ("left", "right") else WRITE_VIEWS
@@ -526,7 +567,7 @@ class Explorer:
         elif behavior in ("iol", "ior"):
             side = "left" if behavior == "iol" else "right"
             keys = [o for o, s in self.rec.graph.nodes[here].get("doors", {}).items() if s == side] or [START]
-            if self._execute(here, behavior, "?office", "office"):
+            if self._execute(here, behavior, "?office", "office") and self._in_office():
                 result = self.rec.add(here, behavior, self._office(keys[0]))
             elif RELABEL_JUNCTIONS and self.tries[(here, behavior)] >= TRIES:
                 self._not_a_door(here, keys[0], side)

@@ -217,3 +217,78 @@ def test_a_walk_runs_a_behavior_the_place_allows():
     assert ex._wander(door, "cf")[1] in ("iol", "cf")
     ex.impossible |= {("L5", "chl"), ("L5", "chr")}
     assert ex._wander("L5", None) == (None, None)
+
+
+def test_an_io_is_checked_by_looking_round():
+    """The look round after io says office in an office and not at a corridor's door point; it turns a
+    whole circle on the spot (to the nearest control step)."""
+    import math
+    import torch
+    from agent.ground_truth import behavioral_graph
+    from sim.body import SimBody
+    from sim.floorplan import generate
+    from sim.locate import office_start_pose
+    from sim.world import World
+    torch.set_num_threads(1)
+    plan = generate(500000, 8)
+    graph = behavioral_graph(plan)
+    world = World(plan)
+    try:
+        for office in ("O1", "O2"):
+            world.reset_robot(*office_start_pose(plan, office, 7))
+            start = world.pose()
+            assert Explorer(SimBody(world))._in_office(), office
+            assert world.pose()[:2] == pytest.approx(start[:2], abs=1e-6)
+            assert abs((world.pose()[2] - start[2] + math.pi) % (2 * math.pi) - math.pi) <= 0.051
+        points = [a for _, a in graph.nodes(data=True) if a.get("kind") == "point" and "x" in a][:2]
+        for a in points:
+            world.reset_robot(a["x"], a["y"], a["heading"] + math.pi / 2)     # facing an office's wall
+            assert not Explorer(SimBody(world))._in_office()
+    finally:
+        world.close()
+
+
+def test_a_known_hall_picture_passed_at_the_side_is_not_a_door():
+    """A cf into a hall can pass the hall's picture at the side before pd says hall; that picture once
+    made an office door of the hall (and every triplet from it was wrong).  The cf goes on instead."""
+    ex = Explorer(_LogBody())
+    ex._behavior = lambda name: _Ahead()
+    ex.rec.place("L5", "hall", landmark="L5")
+    for place, kind in (("L5", "hall"), ("L2", "door")):
+        frames = [_look(c, place=place) for c in (6, 7, 8, 9)] + [_look(None)] * 2
+        frames += [Look("hall", None, None, 0.1, 0, [], None, RGB)] * 5
+        it = iter(frames)
+        ex.eyes.look = lambda obs: next(it)
+        ex._cf_on = lambda beh, m: 0.0
+        ex._facing = lambda look, side: []
+        end = ex._open_cf()
+        assert end.kind == kind, place
+
+
+def test_a_known_picture_needs_more_than_one_vote():
+    """A picture not yet written gets a known name in about a quarter of its views: one vote (a facing
+    door in one frame, a hall reached in one) does not name a known picture, nor do fewer votes than
+    "unknown" got; split votes between two names go to the larger."""
+    from agent.explore import _recognised
+    assert _recognised(Counter({"L3": 1})) is None
+    assert _recognised(Counter({"L3": 1, None: 12})) is None
+    assert _recognised(Counter({"L3": 2, None: 2})) is None
+    assert _recognised(Counter({"L3": 2, None: 1})) == "L3"
+    assert _recognised(Counter({"L3": 4, "L9": 5, None: 3})) == "L9"
+
+
+def test_a_hall_is_named_from_the_views_of_its_picture_on_the_way_in():
+    """The far picture of a hall mouth is tracked as the cf approaches; the hall's sighting keeps those
+    views (one frame at the mouth was too few to name or write it reliably)."""
+    ex = Explorer(_LogBody())
+    ex._behavior = lambda name: _Ahead()
+    corridor = [_look(5, place="L4") for _ in range(5)]
+    hall = [Look("hall", 35, 5, 0.9, 2, [], "L4", RGB, 35) for _ in range(4)]
+    it = iter(corridor + hall)
+    ex.eyes.look = lambda obs: next(it)
+    end = ex._open_cf()
+    assert end.kind == "hall"
+    (s,) = end.sightings
+    assert s.side == "hall" and len(s.views) == len(s.sizes) == len(s.steps) >= 6 and s.votes["L4"] >= 6
+    from agent.explore import _recognised
+    assert _recognised(s.votes) == "L4"
