@@ -481,14 +481,15 @@ class Explorer:
 
     # ---------------------------------------------------------------- pictures -> names
     def _name_of(self, s: Sighting) -> str:
-        """The memory place of a sighting: the majority vote, or a new place written from its views."""
-        if _recognised(s.votes):
-            return _recognised(s.votes)
+        """The memory place of a sighting: the known picture its votes name (``_recognised``), else the
+        one its frontal views name, else a new place written from its views."""
+        if known := _recognised(s.votes):
+            return known
         more, at = [], []
         if s.side in ("left", "right"):            # passing views are oblique: look at it face on first
             more, at, votes = self._look_at(s.side)
-            if _recognised(votes):
-                return _recognised(votes)
+            if known := _recognised(votes):
+                return known
         self._names += 1
         name = f"L{self._names}"
         n_track = 2 if s.side in ("left", "right") else WRITE_VIEWS
