@@ -101,7 +101,8 @@ LEFT_WALL_DEG = (25, 80)
 FAR_CENTRED_DEG = 7.0                   # a picture within this of straight ahead: centred, no exit there
 # An io that says it is in is checked by looking round (Explorer._in_office): pd on CHECK_HEADINGS headings
 # 45 deg apart.  From 48 office poses of 8 val buildings 6-7 of the 8 views said office, from 81 corridor
-# and hall poses 0-1 did (a hall or corridor wall seen at arm's length is what makes io's own pd stop wrong).
+# and hall poses 0-1 did (benchmarks/office_check.py; a hall or corridor wall seen at arm's length is what
+# makes io's own pd stop wrong).
 CHECK_HEADINGS = 8
 CHECK_OFFICE_NEED = 4
 
