@@ -66,29 +66,36 @@ class _PoseLog:
 
 def landmark_table(world, poses: list, writes: list[tuple[str, list[int], list[int]]]) -> dict[str, str]:
     """Explorer picture name -> ground-truth place of the landmark under the written image regions."""
-    from agent.explore import region_box
-    lmp = {lm.id: lm.place for lm in world.plan.landmarks}
-    body_to_lm = {b: lid for lid, b in world.landmark_bodies.items()}
     here = world.pose()
     table: dict[str, str] = {}
     try:
         for name, frames, regions in writes:
-            votes: Counter = Counter()
-            for step, region in zip(frames, regions):
-                if step >= len(poses):
-                    continue
-                world.reset_robot(*poses[step])
-                _, seg = world.render()
-                x0, y0, x1, y1 = region_box(region, 8, 10)
-                ids, counts = np.unique(np.asarray(seg)[y0:y1, x0:x1], return_counts=True)
-                for b, n in zip(ids.tolist(), counts.tolist()):
-                    if b in body_to_lm:
-                        votes[lmp[body_to_lm[b]]] += n
+            votes = landmark_votes(world, poses, frames, regions)
             if votes:
                 table[name] = votes.most_common(1)[0][0]
     finally:
         world.reset_robot(*here)
     return table
+
+
+def landmark_votes(world, poses: list, frames: list[int], regions: list[int | None]) -> Counter:
+    """Ground-truth place -> pixels of its landmark under image region ``regions[i]`` seen from
+    ``poses[frames[i]]`` (the simulator's segmentation; for scoring only).  Moves the robot."""
+    from agent.explore import region_box
+    lmp = {lm.id: lm.place for lm in world.plan.landmarks}
+    body_to_lm = {b: lid for lid, b in world.landmark_bodies.items()}
+    votes: Counter = Counter()
+    for step, region in zip(frames, regions):
+        if step >= len(poses) or region is None:
+            continue
+        world.reset_robot(*poses[step])
+        _, seg = world.render()
+        x0, y0, x1, y1 = region_box(region, 8, 10)
+        ids, counts = np.unique(np.asarray(seg)[y0:y1, x0:x1], return_counts=True)
+        for b, n in zip(ids.tolist(), counts.tolist()):
+            if b in body_to_lm:
+                votes[lmp[body_to_lm[b]]] += n
+    return votes
 
 
 def explore_building(seed: int, offices: int = DEFAULT_OFFICES, start: str = "O1", *, max_activations=None,

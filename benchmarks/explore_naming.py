@@ -19,10 +19,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 
 def main(argv=None) -> int:
-    import numpy as np
     import torch
-    from agent.cli_explore import _PoseLog, landmark_table
-    from agent.explore import Explorer, region_box
+    from agent.cli_explore import _PoseLog, landmark_table, landmark_votes
+    from agent.explore import Explorer
     from agent.graph_score import score_graph
     from agent.ground_truth import behavioral_graph
     from sim.body import SimBody
@@ -58,21 +57,9 @@ def main(argv=None) -> int:
         res = Logged(body, max_activations=30 * args.offices + 60, max_steps=2500 * args.offices + 5000,
                      on_event=events).run()
         table = landmark_table(world, body.poses, writes)
-        place_of = {lm.id: lm.place for lm in plan.landmarks}
-        landmark_of = {b: lid for lid, b in world.landmark_bodies.items()}
         counts: Counter = Counter()
         for name, steps, regions, side, votes, act, new in names:
-            seen: Counter = Counter()
-            for step, region in zip(steps, regions):
-                if step >= len(body.poses) or region is None:
-                    continue
-                world.reset_robot(*body.poses[step])
-                _, seg = world.render()
-                x0, y0, x1, y1 = region_box(region, 8, 10)
-                ids, n = np.unique(np.asarray(seg)[y0:y1, x0:x1], return_counts=True)
-                for b, k in zip(ids.tolist(), n.tolist()):
-                    if b in landmark_of:
-                        seen[place_of[landmark_of[b]]] += k
+            seen = landmark_votes(world, body.poses, steps, regions)
             really = seen.most_common(1)[0][0] if seen else None
             ok = table.get(name) == really
             kind = "new" if new else "known"
