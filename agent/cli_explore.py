@@ -98,6 +98,11 @@ def landmark_votes(world, poses: list, frames: list[int], regions: list[int | No
     return votes
 
 
+def budgets(offices: int) -> tuple[int, int]:
+    """The default activation and step budgets of exploring a building of ``offices`` offices."""
+    return 30 * offices + 60, 2500 * offices + 5000
+
+
 def explore_building(seed: int, offices: int = DEFAULT_OFFICES, start: str = "O1", *, max_activations=None,
                      max_steps=None, on_event=None, pose_seed: int = 0) -> dict:
     """Explore one building from ``start`` and score the result; returns the score dict plus
@@ -131,8 +136,9 @@ def explore_building(seed: int, offices: int = DEFAULT_OFFICES, start: str = "O1
             if on_event:
                 on_event(e)
 
-        ex = Explorer(body, max_activations=max_activations or 30 * offices + 60,
-                      max_steps=max_steps or 2500 * offices + 5000, on_event=events)
+        default_activations, default_steps = budgets(offices)
+        ex = Explorer(body, max_activations=max_activations or default_activations,
+                      max_steps=max_steps or default_steps, on_event=events)
         res = ex.run()
         seconds = time.perf_counter() - t0
         table = landmark_table(world, body.poses, writes)

@@ -468,12 +468,17 @@ class Explorer:
         """Whether the robot stands in an office: pd looking round on the spot (see CHECK_HEADINGS).
         An io that stopped facing a hall's wall "entered" an office that was not there, and every
         triplet built on that office was wrong."""
+        return self._office_views() >= CHECK_OFFICE_NEED
+
+    def _office_views(self) -> int:
+        """Of CHECK_HEADINGS views round on the spot, how many pd calls office; ends at about the
+        heading it had (benchmarks/office_check.py measures this)."""
         office, at = 0, 0.0
         for k in range(CHECK_HEADINGS):
             at += self._rotate(2 * math.pi * k / CHECK_HEADINGS - at)
             office += self.pd.predict(self.body.observe().gray) == "office"
         self._rotate(2 * math.pi - at)                       # on round to about the heading it had
-        return office >= CHECK_OFFICE_NEED
+        return office
 
     def _hall_pictures(self) -> set[str]:
         """The pictures of the hall mouths found so far: one passed at the side is not an office door."""

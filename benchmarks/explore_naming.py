@@ -20,7 +20,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 def main(argv=None) -> int:
     import torch
-    from agent.cli_explore import _PoseLog, landmark_table, landmark_votes
+    from agent.cli_explore import _PoseLog, budgets, landmark_table, landmark_votes
     from agent.explore import Explorer
     from agent.graph_score import score_graph
     from agent.ground_truth import behavioral_graph
@@ -54,8 +54,8 @@ def main(argv=None) -> int:
             if e.kind == "wrote":
                 writes.append((e.place, list(e.frames), list(e.regions)))
 
-        res = Logged(body, max_activations=30 * args.offices + 60, max_steps=2500 * args.offices + 5000,
-                     on_event=events).run()
+        activations, steps = budgets(args.offices)
+        res = Logged(body, max_activations=activations, max_steps=steps, on_event=events).run()
         table = landmark_table(world, body.poses, writes)
         counts: Counter = Counter()
         for name, steps, regions, side, votes, act, new in names:

@@ -1,7 +1,7 @@
 """How the explorer's io check (``agent.explore.Explorer._in_office``) separates offices from corridors
-and halls: pd on ``CHECK_HEADINGS`` headings from poses in offices (random, as missions start) and at
-door points and hall mouths (0.2 m jitter, random heading), val buildings.  Prints how many of the
-views said office, per kind of pose.
+and halls: its look round on the spot (``_office_views``: pd on ``CHECK_HEADINGS`` headings) from poses
+in offices (random, as missions start) and at door points and hall mouths (0.2 m jitter, random
+heading), val buildings.  Prints how many of the views said office, per kind of pose.
 
     python benchmarks/office_check.py [--buildings 8]
 """
@@ -19,9 +19,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 def main(argv=None) -> int:
     import numpy as np
     import torch
-    from agent.explore import CHECK_HEADINGS, CHECK_OFFICE_NEED
+    from agent.explore import CHECK_OFFICE_NEED, Explorer
     from agent.ground_truth import behavioral_graph
-    from agent.perception import PlaceDetector
+    from agent.perception import LandmarkMemory, PlaceDetector
     from sim.body import SimBody
     from sim.floorplan import generate
     from sim.locate import office_start_pose
@@ -31,7 +31,7 @@ def main(argv=None) -> int:
     ap.add_argument("--buildings", type=int, default=8)
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
-    pd = PlaceDetector()
+    pd, memory = PlaceDetector(), LandmarkMemory()
     rng = np.random.default_rng(0)
     counts: dict[str, list[int]] = {"office": [], "point": [], "hall": []}
     for i in range(args.buildings):
@@ -42,12 +42,9 @@ def main(argv=None) -> int:
                   for _, a in graph.nodes(data=True)
                   if a.get("kind") in ("point", "hall") and "x" in a and rng.random() < 0.5]
         with World(plan) as world:
-            for kind, (x, y, yaw) in poses:
-                office = 0
-                for k in range(CHECK_HEADINGS):
-                    world.reset_robot(x, y, yaw + 2 * math.pi * k / CHECK_HEADINGS)
-                    office += pd.predict(SimBody(world).observe().gray) == "office"
-                counts[kind].append(office)
+            for kind, pose in poses:
+                world.reset_robot(*pose)
+                counts[kind].append(Explorer(SimBody(world), memory=memory, pd=pd)._office_views())
     for kind, c in counts.items():
         said = sum(n >= CHECK_OFFICE_NEED for n in c)
         print(f"{kind:7s} {len(c):3d} poses  views saying office: {dict(sorted(Counter(c).items()))}  "
