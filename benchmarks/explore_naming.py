@@ -33,6 +33,8 @@ def main(argv=None) -> int:
     ap.add_argument("--offices", type=int, default=8)
     ap.add_argument("--all", action="store_true", help="print every naming, not only the wrong ones")
     args = ap.parse_args(argv)
+    if args.offices < 1:
+        ap.error(f"--offices must be >= 1, got {args.offices}")
     torch.set_num_threads(1)
     plan = generate(args.seed, args.offices)
     truth = behavioral_graph(plan)
@@ -79,4 +81,8 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from agent.errors import BehavenavError
+    try:
+        sys.exit(main())
+    except BehavenavError as e:                  # bad building arguments: one line, no traceback
+        sys.exit(f"explore_naming.py: error: {e}")

@@ -30,6 +30,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--buildings", type=int, default=8)
     args = ap.parse_args(argv)
+    if args.buildings < 1:
+        ap.error(f"--buildings must be >= 1, got {args.buildings}")
     torch.set_num_threads(1)
     pd, memory = PlaceDetector(), LandmarkMemory()
     rng = np.random.default_rng(0)
