@@ -61,7 +61,8 @@ def evaluate(buildings: int = 10, seed: int = 0, pd_weights=None, lmpd_weights=N
     n = int(conf.sum())
     sums = {k: sum(p[k] for p in parts) for k in ("correct", "images", "false_detections", "negatives",
                                                   "hidden_false", "hidden", "places_written",
-                                                  "unwritten_rejected", "unwritten", "passing_correct", "passing")}
+                                                  "unwritten_rejected", "unwritten", "passing_correct", "passing",
+                                                  "sibling_correct", "sibling_images")}
     by_n: dict[str, list[int]] = {}
     for p in parts:
         for k, v in p["views_by_picture_pixels"].items():
@@ -78,6 +79,8 @@ def evaluate(buildings: int = 10, seed: int = 0, pd_weights=None, lmpd_weights=N
                  "unwritten_views": sums["unwritten"],
                  "passing_accuracy": sums["passing_correct"] / sums["passing"] if sums["passing"] else None,
                  "passing_views": sums["passing"],
+                 "sibling_accuracy": sums["sibling_correct"] / sums["sibling_images"] if sums["sibling_images"] else None,
+                 "sibling_views": sums["sibling_images"],
                  "images": sums["images"], "negatives": sums["negatives"], "places_written": sums["places_written"],
                  "min_picture_pixels": MIN_LANDMARK_PX,
                  "accuracy_by_picture_pixels": {k: (c / t if t else None) for k, (c, t) in by_n.items()},
@@ -107,6 +110,8 @@ def format_report(r: dict) -> str:
               f"(every 5th place of a building left out of its memory)",
               (f"     passing views (looking along the picture's wall, as cf drives past) {lm['passing_accuracy']:.4f} "
                f"on {lm['passing_views']} views" if lm["passing_views"] else "     no passing views"),
+              (f"     pictures that share both colours with another written one {lm['sibling_accuracy']:.4f} "
+               f"on {lm['sibling_views']} views" if lm.get("sibling_views") else "     no pictures that share both colours"),
               "     accuracy by picture size: " + ", ".join(
                   f"{k} {v:.3f} ({lm['views_by_picture_pixels'][k]})" if v is not None else f"{k} - (0)"
                   for k, v in lm["accuracy_by_picture_pixels"].items()),

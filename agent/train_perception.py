@@ -23,7 +23,11 @@ image and its segmentation mask, via :func:`sim.datagen.render`), one ``.npz`` p
 **Designs are held out**: a building's pictures are redrawn (deterministically from its seed) from a
 set of designs that depends on its split: training buildings only from ``TRAIN_DESIGNS`` (design % 5 != 0),
 validation and evaluation buildings only from ``HELD_OUT_DESIGNS`` (design % 5 == 0), so what the memory
-recognises at validation and evaluation are pictures that the network never saw.  Labels (place type, the most visible landmark, its pixels and box) are ground truth.
+recognises at validation and evaluation are pictures that the network never saw.  In training
+buildings made with ``sibling_share`` (``behavenav datagen --perception --sibling-share F``) that share of
+the pictures is drawn to share ground and figure colour with another (:func:`sibling_designs`), so that
+the memory learns to tell them apart by shape; validation and evaluation always draw designs at random.
+Labels (place type, the most visible landmark, its pixels and box) are ground truth.
 
 Training: ``pd`` is plain supervised classification (Adam, class-balanced loss, horizontal flips) on
 the *navigation views* (:func:`navigation_view`) among all rendered views; ``lmpd`` is trained
@@ -78,9 +82,10 @@ DEFAULT_EPOCHS = {"pd": 10, "lmpd": 8}   # the shipped weights
 
 
 # =========================================================================================== buildings
-def perception_building(seed: int, split: str, offices: int = OFFICES) -> FloorPlan:
+def perception_building(seed: int, split: str, offices: int = OFFICES, sibling_share: float = 0.0) -> FloorPlan:
     """The floor plan of building ``seed`` with its pictures redrawn from the designs of ``split``
-    (deterministic per seed), so that no design crosses between training, validation and evaluation."""
+    (deterministic per seed), so that no design crosses between training, validation and evaluation.
+    ``sibling_share`` > 0 (training buildings only): draw that share as colour siblings (:func:`sibling_designs`)."""
     from sim.floorplan import generate
     pool = DESIGNS_OF_SPLIT.get(split)
     if pool is None:
@@ -90,9 +95,37 @@ def perception_building(seed: int, split: str, offices: int = OFFICES) -> FloorP
         raise BehavenavError(f"building {seed} has {len(plan.landmarks)} pictures, more than the "
                              f"{len(pool)} designs of split {split!r}; use fewer offices")
     rng = np.random.default_rng([int(seed), 0x9E5])
-    designs = rng.choice(np.array(pool), size=len(plan.landmarks), replace=False)
+    if split == "train" and sibling_share > 0:
+        designs = sibling_designs(rng, pool, len(plan.landmarks), sibling_share)
+    else:
+        designs = rng.choice(np.array(pool), size=len(plan.landmarks), replace=False)
     plan.landmarks = [dataclasses.replace(lm, design=int(d)) for lm, d in zip(plan.landmarks, designs)]
     return plan
+
+
+def sibling_designs(rng: np.random.Generator, pool, n: int, share: float, max_group: int = 3) -> list[int]:
+    """``n`` distinct designs of ``pool``, about ``share`` of them drawn to share ground and figure
+    colour with an earlier one (at most ``max_group`` pictures of one colour pair).  Why: a building's memory must tell such pictures apart by shape, and at
+    the natural rate too few training episodes hold them (lmpd took one for the other in exploration)."""
+    from sim.landmark_designs import design_factors
+    by_colour: dict[tuple[int, int], list[int]] = {}
+    for d in pool:
+        by_colour.setdefault(design_factors(int(d))[:2], []).append(int(d))
+    chosen: list[int] = []
+    taken: set[int] = set()
+    for _ in range(n):
+        pick = None
+        if chosen and rng.random() < share:
+            colours = design_factors(chosen[int(rng.integers(len(chosen)))])[:2]
+            free = [d for d in by_colour[colours] if d not in taken]
+            if free and len(by_colour[colours]) - len(free) < max_group:
+                pick = int(rng.choice(free))
+        if pick is None:
+            free = [int(d) for d in pool if int(d) not in taken]
+            pick = int(rng.choice(free))
+        chosen.append(pick)
+        taken.add(pick)
+    return chosen
 
 
 def free_ahead(boxes: np.ndarray, x: float, y: float, yaw: float, cap: float = 20.0) -> float:
@@ -317,13 +350,13 @@ def render_building_views(plan: FloorPlan, seed: int, place_views: int = 40, lan
 
 # =========================================================================================== data folders
 def _building_task(args) -> dict:
-    folder, split, index, seed, offices, place_views, landmark_views, passing_views = args
+    folder, split, index, seed, offices, place_views, landmark_views, passing_views, sibling_share = args
     from sim.splits import building_seed
     bseed = building_seed(split, index)
     name = f"{split}-{index:05d}.npz"
     path = Path(folder) / name
     if not path.is_file():
-        plan = perception_building(bseed, split, offices)
+        plan = perception_building(bseed, split, offices, sibling_share)
         arrays = render_building_views(plan, seed * 1_000_003 + bseed, place_views, landmark_views,
                                        passing_views=passing_views)
         tmp = path.with_name(path.name + ".tmp.npz")
@@ -336,7 +369,7 @@ def _building_task(args) -> dict:
 
 def make_perception_data(out: str | Path, buildings: int = 60, seed: int = 0, val_buildings: int | None = None,
                          offices: int = OFFICES, workers: int = 1, place_views: int = 40, landmark_views: int = 6,
-                         progress: bool = True, passing_views: int = 4) -> Path:
+                         progress: bool = True, passing_views: int = 4, sibling_share: float = 0.0) -> Path:
     """Render the perception views of ``buildings`` training buildings (``building_seed('train', i)``)
     and ``val_buildings`` validation buildings into ``out`` (one npz per building plus manifest.json).
     Resumable: finished buildings are kept.  Returns the manifest path."""
@@ -348,6 +381,10 @@ def make_perception_data(out: str | Path, buildings: int = 60, seed: int = 0, va
     out.mkdir(parents=True, exist_ok=True)
     params = {"seed": seed, "offices": offices, "place_views": place_views, "landmark_views": landmark_views,
               "passing_views": passing_views, "width": IMAGE_WIDTH, "height": IMAGE_HEIGHT, "fov_deg": FOV_DEG}
+    if not 0.0 <= sibling_share <= 1.0:
+        raise BehavenavError(f"sibling share must be from 0 to 1, got {sibling_share}")
+    if sibling_share > 0:   # only then, so that folders made before the option existed stay valid
+        params["sibling_share"] = sibling_share
     mpath = out / MANIFEST
     if mpath.is_file():
         old = json.loads(mpath.read_text())
@@ -355,8 +392,10 @@ def make_perception_data(out: str | Path, buildings: int = 60, seed: int = 0, va
             raise BehavenavError(f"{out} holds perception data of other parameters ({old.get('params')}); use another folder")
     mpath.write_text(json.dumps({"format": DATA_FORMAT, "version": DATA_VERSION, "params": params,
                                  "complete": False, "buildings": []}, indent=1))
-    tasks = [(str(out), "train", i, seed, offices, place_views, landmark_views, passing_views) for i in range(buildings)]
-    tasks += [(str(out), "val", i, seed, offices, place_views, landmark_views, passing_views) for i in range(val_buildings)]
+    tasks = [(str(out), "train", i, seed, offices, place_views, landmark_views, passing_views, sibling_share)
+             for i in range(buildings)]
+    tasks += [(str(out), "val", i, seed, offices, place_views, landmark_views, passing_views, 0.0)
+              for i in range(val_buildings)]
     t0 = time.time()
     bar = tqdm(total=len(tasks), unit="building", desc="perception data", disable=not progress)
     done = []
@@ -725,7 +764,8 @@ def train_lmpd(data, out, epochs: int | None, seed: int, arch: dict | None = Non
             val_acc.append(v["accuracy"])
             val_fdr.append(v["false_detection_rate"])
             bar.write(f"lmpd step {step + 1}: val accuracy {v['accuracy']:.4f} ({v['images']} views), "
-                      f"false detections {v['false_detection_rate']:.4f} ({v['negatives']} views without a picture)")
+                      f"false detections {v['false_detection_rate']:.4f} ({v['negatives']} views without a picture), "
+                      f"colour siblings {v['sibling_accuracy'] or 0:.4f} ({v['sibling_images']} views)")
     bar.close()
     validation = evaluate_lmpd_buildings(net, val_b)
     out = Path(out)
@@ -744,6 +784,18 @@ def train_lmpd(data, out, epochs: int | None, seed: int, arch: dict | None = Non
             "epochs": epochs, "steps": steps}
 
 
+def _colour_siblings(b: dict, written) -> list:
+    """The written places whose picture shares ground and figure colour with another written one: the
+    pairs that only shape tells apart."""
+    from collections import Counter
+    from sim.landmark_designs import design_factors
+    seen = b["design"] >= 0
+    design_of = dict(zip(b["landmark_place"][seen].tolist(), b["design"][seen].tolist()))
+    colours = {p: design_factors(int(design_of[p]))[:2] for p in written if p in design_of}
+    count = Counter(colours.values())
+    return [p for p, c in colours.items() if count[c] > 1]
+
+
 def evaluate_lmpd_buildings(net_or_detector, buildings: list[dict], use_boxes: bool = False,
                             leave_out_every: int = 5) -> dict:
     """Per building: write a memory from its tour views (key region picked by the objectness head, or
@@ -751,14 +803,16 @@ def evaluate_lmpd_buildings(net_or_detector, buildings: list[dict], use_boxes: b
     name) unwritten, then detect on every other view.  Accuracy over views whose most visible picture
     has >= MIN_LANDMARK_PX pixels and marks a written place (also by picture size); false detection
     rate over views with no picture pixel at all (natural ones, and landmark poses with the pictures
-    hidden); unwritten rejection rate: views of the unwritten places' pictures answered None.  Passing
+    hidden); unwritten rejection rate: views of the unwritten places' pictures answered None; sibling
+    accuracy: on views of written pictures that share both colours with another written one.  Passing
     views (kind 4, if the data has them) are counted apart, in ``passing_accuracy``: they are steeper
     than every other view, and are what the executor's cf needs."""
     from agent.perception import LandmarkDetector, LandmarkMemory
     det = net_or_detector if isinstance(net_or_detector, LandmarkDetector) else LandmarkDetector.from_net(net_or_detector)
     buckets = ((MIN_LANDMARK_PX, 300), (300, 1000), (1000, 10 ** 9))
     c = {"correct": 0, "images": 0, "false_detections": 0, "negatives": 0, "hidden_false": 0, "hidden": 0,
-         "places_written": 0, "unwritten_rejected": 0, "unwritten": 0, "passing_correct": 0, "passing": 0}
+         "places_written": 0, "unwritten_rejected": 0, "unwritten": 0, "passing_correct": 0, "passing": 0,
+         "sibling_correct": 0, "sibling_images": 0}
     by = {f"{lo}-{hi if hi < 10 ** 9 else 'max'}px": [0, 0] for lo, hi in buckets}
     for b in buildings:
         mem = LandmarkMemory(det)
@@ -792,6 +846,9 @@ def evaluate_lmpd_buildings(net_or_detector, buildings: list[dict], use_boxes: b
             ok = np.array([g.place == str(places[i]) for g, i in zip(got, pos)])
             c["correct"] += int(ok.sum())
             c["images"] += len(pos)
+            sib = np.isin(places[pos], _colour_siblings(b, mem.places))
+            c["sibling_correct"] += int(ok[sib].sum())
+            c["sibling_images"] += int(sib.sum())
             px = b["landmark_pixels"][pos]
             for (lo, hi), key in zip(buckets, by):
                 m = (px >= lo) & (px < hi)
@@ -809,6 +866,7 @@ def evaluate_lmpd_buildings(net_or_detector, buildings: list[dict], use_boxes: b
             "false_detection_rate_hidden_pictures": c["hidden_false"] / max(1, c["hidden"]),
             "unwritten_rejection_rate": c["unwritten_rejected"] / max(1, c["unwritten"]),
             "passing_accuracy": c["passing_correct"] / c["passing"] if c["passing"] else None,
+            "sibling_accuracy": c["sibling_correct"] / c["sibling_images"] if c["sibling_images"] else None,
             "accuracy_by_picture_pixels": {k: (v[0] / v[1] if v[1] else None) for k, v in by.items()},
             "views_by_picture_pixels": {k: v[1] for k, v in by.items()},
             "correct_by_picture_pixels": {k: v[0] for k, v in by.items()}, **c}

@@ -58,6 +58,9 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--passing-views", type=int, default=4, metavar="K",
                    help="with --perception: views per picture looking along its wall, as a cf drives past "
                         "it (default 4; 0 for the data of the weights shipped before they existed)")
+    p.add_argument("--sibling-share", type=float, default=0.0, metavar="F",
+                   help="with --perception: share (0-1) of each training building's pictures drawn to share ground "
+                        "and figure colour with another, so lmpd learns shapes (default 0; the shipped lmpd: 0.7)")
     p.set_defaults(func=run)
 
     def error(message: str):
@@ -88,10 +91,12 @@ def run(args: argparse.Namespace) -> int:
             raise BehavenavError("--maps, --place-views and --workers must be >= 1")
         if args.passing_views < 0:
             raise BehavenavError(f"--passing-views must be >= 0, got {args.passing_views}")
+        if not 0.0 <= args.sibling_share <= 1.0:
+            raise BehavenavError(f"--sibling-share must be from 0 to 1, got {args.sibling_share}")
         from agent.train_perception import make_perception_data
         path = make_perception_data(args.out, buildings=args.maps, seed=args.seed, offices=args.offices,
                                     workers=args.workers, place_views=args.place_views, progress=not args.quiet,
-                                    passing_views=args.passing_views)
+                                    passing_views=args.passing_views, sibling_share=args.sibling_share)
         print(f"perception views of {args.maps} buildings in {args.out} (manifest {path})")
         return 0
     if args.behavior is None or args.episodes is None or args.out is None:

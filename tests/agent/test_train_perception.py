@@ -130,3 +130,27 @@ def test_lmpd_training_continues_from_a_weight_file(tiny_data, tmp_path):
     assert cb["arch"] == ca["arch"] and cb["meta"]["init"] == a["weights"]
     assert torch.equal(ca["state"]["norm.mean"], cb["state"]["norm.mean"])         # normalisation kept
     assert not torch.equal(ca["state"]["key.weight"], cb["state"]["key.weight"])   # and trained further
+
+
+def test_sibling_designs_share_colours_in_small_groups():
+    from collections import Counter
+    from agent.train_perception import sibling_designs
+    from sim.landmark_designs import design_factors
+    rng = np.random.default_rng(0)
+    designs = sibling_designs(rng, TRAIN_DESIGNS, 40, share=0.7)
+    assert len(set(designs)) == 40 and set(designs) <= set(TRAIN_DESIGNS)
+    groups = Counter(design_factors(d)[:2] for d in designs)
+    shared = sum(n for n in groups.values() if n > 1)
+    assert shared >= 20                       # at random, 40 of 56 colour pairs share far fewer
+    plain = Counter(design_factors(d)[:2] for d in sibling_designs(np.random.default_rng(0), TRAIN_DESIGNS, 40, 0.0))
+    assert sum(n for n in plain.values() if n > 1) < shared
+
+
+def test_sibling_share_only_changes_training_buildings():
+    seed = building_seed("train", 2)
+    plain = [lm.design for lm in perception_building(seed, "train").landmarks]
+    sib = [lm.design for lm in perception_building(seed, "train", sibling_share=0.7).landmarks]
+    assert plain != sib and len(set(sib)) == len(sib) and set(sib) <= set(TRAIN_DESIGNS)
+    vseed = building_seed("val", 2)
+    assert ([lm.design for lm in perception_building(vseed, "val", sibling_share=0.7).landmarks]
+            == [lm.design for lm in perception_building(vseed, "val").landmarks])

@@ -218,6 +218,8 @@ def test_show_prints_a_summary_and_writes_a_contact_sheet(fresh, capsys):
     (["--behavior", "cf", "--episodes", "1", "--out", "{tmp}/afile"], "is a file, expected a folder"),
     (["--behavior", "cf", "--episodes", "1"], "give --behavior, --episodes and --out"),
     (["--show", "{tmp}"], "not a datagen dataset: no manifest.json"),
+    (["--perception", "--maps", "1", "--sibling-share", "1.5", "--out", "{tmp}/x"], "--sibling-share must be from 0 to 1, got 1.5"),
+    (["--perception", "--maps", "1", "--sibling-share", "nan", "--out", "{tmp}/x"], "--sibling-share must be from 0 to 1"),
 ])
 def test_bad_input_is_one_clear_line_and_exit_2(argv, message, tmp_path, capsys):
     (tmp_path / "afile").write_text("")
