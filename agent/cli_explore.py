@@ -160,6 +160,9 @@ def _print_event(e) -> None:
         u, b, v = e.triplet
         print(f"  {e.index:4d} {b:4s} {u} -> {v}  {e.steps} steps{'' if e.ok else '  (no result)'}"
               f"{'  ' + e.detail if e.detail else ''}", flush=True)
+    elif e.kind == "start picture":
+        print(f"  {e.index:4d} start office's picture {'found' if e.ok else 'not found'}, at {e.place or '?'} ({e.detail})",
+              flush=True)
     elif e.kind in ("lost", "relocalised"):
         print(f"  {e.index:4d} {e.kind} {e.place or ''} {e.detail}", flush=True)
     elif e.kind == "wrote":

@@ -30,7 +30,10 @@ How it recognises places (all from images):
   ``io`` fails often enough that real offices were re-labelled;
 * a dead end is a corridor where ``cf`` stops making progress with no picture passed; the robot then
   turns round on the spot (the one scripted motion: own commanded rotation, no pose) and follows the
-  corridor until it recognises a picture (re-localisation).
+  corridor until it recognises a picture (re-localisation);
+* the start office's picture: right after leaving the start office the first time, the robot goes on
+  a metre, turns round and follows the corridor back until a picture passes on the door's side; that
+  one, written first, names the start office (``_meet_start_picture``; 11 of the 12 val buildings).
 
 Names: offices ``office-L3`` (by the picture beside their door), door points ``door-L3-left``
 (the door of ``office-L3`` on the robot's left), hall mouths and junction arrivals by their picture
@@ -105,6 +108,13 @@ FAR_CENTRED_DEG = 7.0                   # a picture within this of straight ahea
 # makes io's own pd stop wrong).
 CHECK_HEADINGS = 8
 CHECK_OFFICE_NEED = 4
+# The start office's picture (Explorer._meet_start_picture).  After the first oo it hangs 0.6-2.4 m behind
+# the robot on the door's side, 0.5-0.9 m off (the 12 val buildings): the robot goes on START_ON_M, so
+# that the picture is in view once it has turned round, and follows the corridor back until a picture
+# passes on the door's side, within START_CF_STEPS control steps (farther is another office's).
+START_ON_M = 1.0
+START_CF_STEPS = 120
+MEET_START = True                   # off: the start office's picture is met like any other, later
 
 
 # ------------------------------------------------------------------------------------------ perception
@@ -246,7 +256,8 @@ class ExploreEvent:
     """One report of a running exploration: "activation" (a tried behavior and what it recorded),
     "wrote" (a new picture ``place`` written from views taken at the robot's steps ``frames``),
     "navigate" (a plan run with the executor), "lost" / "relocalised", "surveyed" (a new hall mouth's
-    exits, ``detail``)."""
+    exits, ``detail``), "start picture" (``place``: where looking for the start office's picture
+    ended; ``ok``: it was found)."""
     kind: str
     index: int
     behavior: str = ""
@@ -295,6 +306,8 @@ class Explorer:
         self._names = 0
         self.rng = np.random.default_rng(WANDER_SEED)
         self.driven_on = 0.0                # metres the last door's cf went on past the picture (_cf_on)
+        self._start_met = not MEET_START    # the start office's picture looked for (_meet_start_picture)
+        self.moved_by: str | None = None    # the behavior that really brought the robot where _try says
 
     # ---------------------------------------------------------------- budget
     def _spent(self) -> str | None:
@@ -567,10 +580,13 @@ class Explorer:
         start_steps = self.steps
         result: str | None = None
         why = ""                                  # how a cf that recorded nothing ended
+        moved, at = False, None                   # the robot went on from where the behavior ended, to ``at``
         if behavior in ("ool", "oor"):
             if self._execute(here, behavior, "?door", "point"):
                 side = "left" if behavior == "ool" else "right"
                 result = self.rec.add(here, behavior, self.rec.door({self._office_key(here): side}))
+                if not self._start_met and self._office_key(here) == START:
+                    moved, at = True, self._meet_start_picture(result, side)
         elif behavior in ("iol", "ior"):
             side = "left" if behavior == "iol" else "right"
             keys = [o for o, s in self.rec.graph.nodes[here].get("doors", {}).items() if s == side] or [START]
@@ -605,7 +621,37 @@ class Explorer:
                                    (here, behavior, result or "?"), self.steps - start_steps, result is not None,
                                    detail=why))
         _ = kind
+        if moved:
+            return self.rec.resolve(at) if at is not None else None
         return result
+
+    def _meet_start_picture(self, door: str, side: str) -> str | None:
+        """Learn the start office's picture right after leaving it the first time: on a little, turn
+        round, and follow the corridor back until a picture passes on the door's side; that picture
+        (written now, the memory being empty) names the start office and its door point ``door``.
+        Without it the start office's picture is met later as a stranger's, and a picture of the
+        same colours already written takes its name (500002).  Returns the place the robot is at
+        after it (the door point travelling the other way; None: lost), reached by cf."""
+        self._start_met = True
+        self.moved_by = "cf"
+        self._cf_on(self._behavior("cf"), START_ON_M)
+        self._turn_round()
+        back = "left" if side == "right" else "right"
+        end = self._open_cf()
+        self.activations += 1
+        if end.kind == "door" and end.sightings[0].side != back and end.steps < START_CF_STEPS:
+            end = self._open_cf()                 # the facing door's picture passed first: on to ours
+            self.activations += 1
+        mine = end.kind == "door" and end.sightings[0].side == back and end.steps < START_CF_STEPS
+        node = self._node_of(end)
+        if mine:
+            doors = self.rec.graph.nodes[node].get("doors", {})
+            key = next((k for k, s in doors.items() if s == back), None)
+            if key is not None:
+                self.rec.door_pair(door, key, side)
+                self._learn_start_office()
+        self.on_event(ExploreEvent("start picture", self.activations, place=node, ok=mine, detail=end.kind))
+        return node
 
     def _marks(self, node: str) -> set[str]:
         a = self.rec.graph.nodes[node]
@@ -702,7 +748,9 @@ class Explorer:
         if not options:
             return None, None
         behavior = options[int(self.rng.integers(len(options)))]
-        return self._try(here, behavior), behavior
+        got = self._try(here, behavior)
+        by, self.moved_by = self.moved_by or behavior, None
+        return got, by
 
     def _navigate(self, here: str, plan: list) -> str | None:
         ex = Executor(self.body, self.rec.graph, self.memory, weights=self.weights, pd=self.pd,
@@ -762,7 +810,8 @@ class Explorer:
                     self.tries[(node, behavior)] += 1  # a place it cannot get to counts as a try
                     why = f"on the way to {node}"
                 else:
-                    at, why, arrived_by = self._try(self.rec.resolve(node), behavior), f"after {behavior}", behavior
+                    at, why = self._try(self.rec.resolve(node), behavior), f"after {behavior}"
+                    arrived_by, self.moved_by = self.moved_by or behavior, None
             if at is None:
                 self.on_event(ExploreEvent("lost", self.activations, detail=why))
                 at, arrived_by = self._relocalise(), "cf"

@@ -102,9 +102,11 @@ def test_a_few_real_activations(tmp_path):
         assert res.activations >= 3 or res.stopped_by == "lost"
         assert res.steps == len(body.true_trajectory()) - 1
         check_graph(res.graph)
-        first = sorted(res.graph.out_edges("office-start", data="behavior"))
+        start = "office-start" if "office-start" in res.graph else "office-L1"     # L1: its picture was met
+        first = sorted(res.graph.out_edges(start, data="behavior"))
         assert first and first[0][2] in ("ool", "oor")
-        assert res.graph.nodes[first[0][1]]["doors"] == {"start": "left" if first[0][2] == "ool" else "right"}
+        side = "left" if first[0][2] == "ool" else "right"
+        assert res.graph.nodes[first[0][1]]["doors"] == {start[len("office-"):]: side}
         if len(res.memory):
             mem = res.memory.save(tmp_path / "m.npz")
             assert mem.exists()
@@ -292,3 +294,54 @@ def test_a_hall_is_named_from_the_views_of_its_picture_on_the_way_in():
     assert s.side == "hall" and len(s.views) == len(s.sizes) == len(s.steps) >= 6 and s.votes["L4"] >= 6
     from agent.explore import _recognised
     assert _recognised(s.votes) == "L4"
+
+
+def test_the_start_office_is_named_by_its_picture_right_after_leaving_it():
+    """After the first oo the robot turns round and passes its own door's picture: written first, it
+    names the start office (the simulator agrees it is O1's), the door point just left gets it on the
+    oo's side, and the robot is at the door point the other way round, brought there by cf."""
+    import torch
+    from agent.cli_explore import _PoseLog, landmark_table
+    from agent.explore import START
+    from sim.body import SimBody
+    from sim.floorplan import generate
+    from sim.locate import office_start_pose
+    from sim.world import World
+    torch.set_num_threads(1)
+    plan = generate(500001, 8)
+    world = World(plan)
+    try:
+        world.reset_robot(*office_start_pose(plan, "O1", 0))
+        body = _PoseLog(SimBody(world), world)
+        writes, met = [], []
+
+        def on(e):
+            if e.kind == "wrote":
+                writes.append((e.place, list(e.frames), list(e.regions)))
+            if e.kind == "start picture":
+                met.append(e.ok)
+
+        ex = Explorer(body, on_event=on)
+        at = ex._try(ex._office(START), "oor")
+        assert met == [True] and landmark_table(world, body.poses, writes)["L1"] == "O1"
+        g = ex.rec.graph
+        assert "office-start" not in g and ("office-L1", "door-start-right") in g.edges
+        assert g.nodes["door-start-right"]["doors"] == {"L1": "right"}
+        assert g.nodes[at]["doors"].get("L1") == "left" and ex.moved_by == "cf"
+    finally:
+        world.close()
+
+
+def test_a_start_picture_not_found_leaves_the_start_office_unnamed():
+    """Nothing passed on the door's side (a dead end here): the start office keeps its name, nothing is
+    merged, and the robot, somewhere unknown, is lost (the caller relocalises)."""
+    from agent.explore import START, CfEnd
+    ex = Explorer(_LogBody())
+    ex._behavior = lambda name: _Ahead()
+    ex._cf_on = lambda beh, m: 0.0
+    ex._open_cf = lambda ignore=frozenset(): CfEnd("dead end", [], 30)
+    ex._execute = lambda here, b, target, kind: True
+    assert ex._try(ex._office(START), "oor") is None
+    g = ex.rec.graph
+    assert ("office-start", "door-start-right") in g.edges and g.nodes["door-start-right"]["doors"] == {"start": "right"}
+    assert ex._start_met and ex.moved_by == "cf"
