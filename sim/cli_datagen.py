@@ -60,7 +60,7 @@ def register(subparsers) -> argparse.ArgumentParser:
                         "it (default 4; 0 for the data of the weights shipped before they existed)")
     p.add_argument("--sibling-share", type=float, default=0.0, metavar="F",
                    help="with --perception: share (0-1) of each training building's pictures drawn to share ground "
-                        "and figure colour with another, so lmpd learns shapes (default 0; the shipped lmpd: 0.7)")
+                        "and figure colour with another, so lmpd learns shapes (default 0, as for the shipped lmpd; README: 0.7 tried)")
     p.set_defaults(func=run)
 
     def error(message: str):
