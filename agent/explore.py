@@ -749,8 +749,13 @@ class Explorer:
             return None, None
         behavior = options[int(self.rng.integers(len(options)))]
         got = self._try(here, behavior)
+        return got, self._arrival(behavior)
+
+    def _arrival(self, behavior: str) -> str:
+        """The behavior that brought the robot where the last ``_try`` of ``behavior`` left it (cf after
+        the start-picture look), read once."""
         by, self.moved_by = self.moved_by or behavior, None
-        return got, by
+        return by
 
     def _navigate(self, here: str, plan: list) -> str | None:
         ex = Executor(self.body, self.rec.graph, self.memory, weights=self.weights, pd=self.pd,
@@ -811,7 +816,7 @@ class Explorer:
                     why = f"on the way to {node}"
                 else:
                     at, why = self._try(self.rec.resolve(node), behavior), f"after {behavior}"
-                    arrived_by, self.moved_by = self.moved_by or behavior, None
+                    arrived_by = self._arrival(behavior)
             if at is None:
                 self.on_event(ExploreEvent("lost", self.activations, detail=why))
                 at, arrived_by = self._relocalise(), "cf"
