@@ -345,3 +345,22 @@ def test_a_start_picture_not_found_leaves_the_start_office_unnamed():
     g = ex.rec.graph
     assert ("office-start", "door-start-right") in g.edges and g.nodes["door-start-right"]["doors"] == {"start": "right"}
     assert ex._start_met and ex.moved_by == "cf"
+
+
+def test_the_belief_benchmark_sorts_recorded_edges_by_cause():
+    """benchmarks/explore_beliefs.py: a wrong triplet is blamed on the start belief, the end's name
+    or the motion, from the true places at its start and end."""
+    import importlib.util
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / "explore_beliefs.py"
+    spec = importlib.util.spec_from_file_location("explore_beliefs", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    truth = {("A", "cf", "B"), ("B", "cf", "C"), ("H", "chl", "S"), ("S", "cf", "D")}
+    match = {"a": "A", "b": "B", "c": "C", "h": "H", "d": "D"}
+    assert mod.classify(truth, match, ("a", "cf", "b"), "A", "B") == "right"
+    assert mod.classify(truth, match, ("a", "cf", "c"), "B", "C") == "start belief wrong"
+    assert mod.classify(truth, match, ("a", "cf", "c"), "A", "B") == "end misnamed (motion right)"
+    assert mod.classify(truth, match, ("a", "cf", "c"), "A", "D") == "end misnamed (motion wrong too)"
+    assert mod.classify(truth, match, ("a", "cf", "c"), "A", "C") == "motion wrong"
+    assert mod.classify(truth, match, ("h", "chl", "d"), "H", "D") == "right"       # ch + cf as one
+    assert mod.classify(truth, match, ("x", "cf", "b"), "A", "B") == "unmatched"

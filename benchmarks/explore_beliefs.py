@@ -1,0 +1,141 @@
+"""Why exploration records wrong edges: explore buildings and sort every recorded activation by
+where the simulator says the robot really was when it started and when it ended.
+
+    python benchmarks/explore_beliefs.py --seed 500000 [--seed 500001 ...] [--offices 8] [--show CAUSE]
+
+For each activation that recorded a triplet ``<u | b | v>`` (in the ground truth's names through the
+scorer's node match, and the explorer's final names for merged places):
+
+* ``right``: the triplet is a ground-truth edge;
+* ``start belief wrong``: the robot was not at ``u`` when it started (it believed it was: after a
+  relocalisation, a plan that "succeeded" elsewhere, or an earlier misnamed end);
+* ``end misnamed``: it started at ``u`` but named the place it ended at wrong (``motion right``: the
+  true end is ``b``'s ground-truth successor of ``u``);
+* ``motion wrong``: start and end named truly, but ``b`` took it somewhere the ground truth's ``b``
+  does not lead (a door skipped, a ch into the wrong exit);
+* ``unmatched``: ``u`` or ``v`` matches no ground-truth place.
+
+Also how often relocalisations and plans the executor called successful put the robot where it
+believed.  Val 500000-500002 (session 13): of 179 recorded activations 120 right, 34 from a wrong
+start belief, 16 with the end misnamed, 6 with the motion wrong, 3 unmatched; relocalisations put the
+robot where it believed 26 times of 49, plans the executor called successful 18 of 26.  One core;
+minutes per building.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from collections import Counter, defaultdict
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+
+def classify(truth_edges: set, match: dict, triplet: tuple, start: str | None, end: str | None) -> str:
+    """The cause of one recorded triplet (module docstring); ``start`` / ``end``: true places."""
+    u, b, v = triplet
+    if u not in match or v not in match:
+        return "unmatched"
+    U, V = match[u], match[v]
+    succ = {(a, c): d for a, c, d in truth_edges}
+    if b[:2] in ("ch", "cc"):                   # recorded as ch + cf: compare the pair
+        right = succ.get((succ.get((U, b)), "cf")) == V
+        motion = succ.get((succ.get((start, b)), "cf")) == end
+    else:
+        right, motion = (U, b, V) in truth_edges, (start, b, end) in truth_edges
+    if right:
+        return "right"
+    if U != start:
+        return "start belief wrong"
+    if V != end:
+        return "end misnamed (motion right)" if motion else "end misnamed (motion wrong too)"
+    return "motion wrong"
+
+
+def explore(seed: int, offices: int):
+    """One building: the explorer, its result, the ground truth, and each event with the true place."""
+    import torch
+    from agent.cli_explore import _PoseLog, budgets, landmark_table
+    from agent.explore import Explorer
+    from agent.ground_truth import behavioral_graph
+    from sim.body import SimBody
+    from sim.floorplan import generate
+    from sim.locate import office_start_pose, true_place
+    from sim.world import World
+    torch.set_num_threads(1)
+    plan = generate(seed, offices)
+    truth = behavioral_graph(plan)
+    world = World(plan)
+    try:
+        world.reset_robot(*office_start_pose(plan, "O1", 0))
+        body = _PoseLog(SimBody(world), world)
+        events, writes = [], []
+
+        def on_event(e):
+            events.append((e, true_place(plan, truth, body.poses[-1])))
+            if e.kind == "wrote":
+                writes.append((e.place, list(e.frames), list(e.regions)))
+
+        activations, steps = budgets(offices)
+        ex = Explorer(body, max_activations=activations, max_steps=steps, on_event=on_event)
+        res = ex.run()
+        table = landmark_table(world, body.poses, writes)
+    finally:
+        world.close()
+    return ex, res, truth, table, events
+
+
+def main(argv=None) -> int:
+    from agent.graph_score import score_graph
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--seed", type=int, action="append", required=True,
+                    help="building seed, repeatable (eval 1000000+, val 500000+)")
+    ap.add_argument("--offices", type=int, default=8)
+    ap.add_argument("--show", default=None, metavar="CAUSE",
+                    help="print the activations of causes starting with this (e.g. 'start')")
+    args = ap.parse_args(argv)
+    if args.offices < 1:
+        ap.error(f"--offices must be >= 1, got {args.offices}")
+    causes: Counter = Counter()
+    by_behavior: dict[str, Counter] = defaultdict(Counter)
+    where: Counter = Counter()
+    for seed in args.seed:
+        ex, res, truth, table, events = explore(seed, args.offices)
+        score = score_graph(res.graph, truth, table)
+        match = score["match"]
+        edges = {(u, b, v) for u, v, b in truth.edges(data="behavior")}
+        before = "O1"
+        for e, now in events:
+            if e.kind in ("navigate", "relocalised"):
+                if e.place is not None:
+                    ok = match.get(ex.rec.resolve(e.place)) == now
+                    where[(e.kind if e.kind == "relocalised" else "plan called successful", ok)] += 1
+                before = now
+            elif e.kind == "activation":
+                u, b, v = e.triplet
+                start, before = before, now
+                if v == "?":
+                    continue
+                t = (ex.rec.resolve(u), b, ex.rec.resolve(v))
+                cause = classify(edges, match, t, start, now)
+                causes[cause] += 1
+                by_behavior[b][cause] += 1
+                if args.show and cause.startswith(args.show):
+                    print(f"{seed} #{e.index} {cause}: {t[0]} {b} {t[2]} = {match.get(t[0], '?')} {b} "
+                          f"{match.get(t[2], '?')}; truly {start} -> {now}")
+        print(f"seed {seed}: precision {score['precision']}, recall {score['recall']}, "
+              f"{res.activations} activations, stopped: {res.stopped_by}", flush=True)
+    total = sum(causes.values())
+    print(f"\n{total} recorded activations:")
+    for cause, n in causes.most_common():
+        per = ", ".join(f"{b} {c[cause]}" for b, c in sorted(by_behavior.items()) if c[cause])
+        print(f"  {n:4d} {cause:32s} ({per})")
+    for kind in ("relocalised", "plan called successful"):
+        right, wrong = where[(kind, True)], where[(kind, False)]
+        if right + wrong:
+            print(f"{kind}: at the place believed {right} of {right + wrong}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
