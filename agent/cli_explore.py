@@ -169,6 +169,9 @@ def _print_event(e) -> None:
         print(f"  {e.index:4d} wrote {e.place}", flush=True)
     elif e.kind == "surveyed":
         print(f"  {e.index:4d} hall mouth {e.place}: exits {e.detail}", flush=True)
+    elif e.kind == "dropped":
+        u, b, v = e.triplet
+        print(f"  {e.index:4d} dropped {b} {u} -> {v} (a plan failed over it; to be tried again)", flush=True)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -115,6 +115,23 @@ CHECK_OFFICE_NEED = 4
 START_ON_M = 1.0
 START_CF_STEPS = 120
 MEET_START = True                   # off: the start office's picture is met like any other, later
+# A hall mouth's picture hangs on the far wall, centred or 11-15 deg to the right (see SURVEY_RIGHT_DEG);
+# the side walls' pictures lie 25 deg or more off (FOV 75 deg over the lmpd grid's 10 columns: 7.5 deg each).
+# At 72 mouth poses of 8 val buildings it picked the mouth's own picture 54 times, another's never, none 18
+# times; the most picture-like region: own 54, another's 4, none 14 (benchmarks/hall_pictures.py).  It
+# explored val 500000-500011 no better (precision 76.9 -> 76.4%, recall 58.6 -> 57.9%, with hall
+# relocalisations turning a quarter up to 8 times): off.
+FAR_PICTURE = False                 # on: name a hall mouth by _far_picture, not the most picture-like region
+FAR_COLUMNS = 2.7                   # ~20 deg: the far picture's columns' centre from the image's middle
+FAR_LOOK_RAD = (0.0, -0.1, 0.1)     # views on the spot for naming it (whole 0.1 rad control steps)
+# Doubted edges (Explorer._doubt): a plan that fails in an activation casts doubt on the triplets of that
+# activation; an edge doubted more often than plans over it succeeded is dropped and its (place,
+# behavior) tried afresh, at most REDO_TRIES times each.  Most wrong edges were recorded from a wrong
+# belief of where the robot stood (benchmarks/explore_beliefs.py, val 500000-500002: 34 of 59), and a
+# plan over such an edge fails.  On 24 val buildings
+# it changed precision 77.5 -> 76.6%, recall 60.1 -> 61.0%, activations 136 -> 147: off.
+DOUBT_EDGES = False
+REDO_TRIES = 1
 
 
 # ------------------------------------------------------------------------------------------ perception
@@ -145,9 +162,35 @@ class Eyes:
         place_type = self.pd.predict(obs.gray)
         desc, obj = self.memory.detector._regions(obs.rgb)
         prob = torch.sigmoid(obj[0]).numpy()
+        return self._picture(place_type, desc, obj, prob, obs.rgb)
+
+    def central(self, obs: Observation, within: float) -> Look:
+        """The frame's picture nearest straight ahead, if its columns' centre lies within ``within``
+        columns of the image's middle (other pictures left out, as if not there)."""
+        import torch
+        from scipy import ndimage
+        desc, obj = self.memory.detector._regions(obs.rgb)
+        prob = torch.sigmoid(obj[0]).numpy()
+        on = (prob >= OBJ_MIN).reshape(self.rows, self.cols).sum(0)
+        runs, n = ndimage.label(on)
+        mid = (self.cols - 1) / 2
+        best = min(range(1, n + 1), default=None,
+                   key=lambda i: abs(float(ndimage.center_of_mass(on, runs, i)[0]) - mid))
+        if best is None or abs(float(ndimage.center_of_mass(on, runs, best)[0]) - mid) > within:
+            return Look("hall", None, None, 0.0, 0, [], None, obs.rgb)
+        keep = [k for k in range(prob.size) if runs[k % self.cols] == best]
+        return self._picture("hall", desc[:, keep], obj[:, keep], prob[keep], obs.rgb, keep)
+
+    def _picture(self, place_type, desc, obj, prob, rgb, index: list[int] | None = None) -> Look:
+        """The Look of the most picture-like region among these (``index``: their grid regions)."""
+        index = list(range(prob.size)) if index is None else index
         r = int(prob.argmax())
         if prob[r] < OBJ_MIN:
-            return Look(place_type, None, None, float(prob[r]), 0, [], None, obs.rgb)
+            return Look(place_type, None, None, float(prob[r]), 0, [], None, rgb)
+        prob_r, r = float(prob[r]), index[r]
+        full = np.zeros(self.rows * self.cols)
+        full[index] = prob
+        prob = full
         on = np.nonzero(prob >= OBJ_MIN)[0]
         others = [int(k) for k in on if abs(int(k) % self.cols - r % self.cols) > 2]
         mine = [int(k) for k in on if abs(int(k) % self.cols - r % self.cols) <= 2]
@@ -155,8 +198,8 @@ class Eyes:
         cy = float((np.array(mine) // self.cols * w).sum() / w.sum())
         cx = float((np.array(mine) % self.cols * w).sum() / w.sum())
         centre = min(mine, key=lambda k: (k // self.cols - cy) ** 2 + (k % self.cols - cx) ** 2)
-        return Look(place_type, r, r % self.cols, float(prob[r]), int(len(on)), others,
-                    self.identify(desc, obj), obs.rgb, centre)
+        return Look(place_type, r, r % self.cols, prob_r, int(len(on)), others,
+                    self.identify(desc, obj), rgb, centre)
 
     def identify(self, desc, obj) -> str | None:
         """The memory place the image shows (the paper's hard max over the summed region scores, as
@@ -257,7 +300,7 @@ class ExploreEvent:
     "wrote" (a new picture ``place`` written from views taken at the robot's steps ``frames``),
     "navigate" (a plan run with the executor), "lost" / "relocalised", "surveyed" (a new hall mouth's
     exits, ``detail``), "start picture" (``place``: where looking for the start office's picture
-    ended; ``ok``: it was found)."""
+    ended; ``ok``: it was found), "dropped" (``triplet``: an edge a plan failed over, to be tried again)."""
     kind: str
     index: int
     behavior: str = ""
@@ -308,6 +351,9 @@ class Explorer:
         self.driven_on = 0.0                # metres the last door's cf went on past the picture (_cf_on)
         self._start_met = not MEET_START    # the start office's picture looked for (_meet_start_picture)
         self.moved_by: str | None = None    # the behavior that really brought the robot where _try says
+        self.confirmed: Counter = Counter()  # (u, behavior, v) -> plans that ran over it and succeeded
+        self.doubts: Counter = Counter()     # ... -> plans that failed in the activation that ran it
+        self.redone: Counter = Counter()     # (place, behavior) -> times its edge was dropped (_doubt)
 
     # ---------------------------------------------------------------- budget
     def _spent(self) -> str | None:
@@ -380,23 +426,18 @@ class Explorer:
             look = self.eyes.look(obs)
             types.append(look.place_type)
             if sum(t == "hall" for t in types) >= PD_NEED:
-                s = Sighting("hall")
-                if look.region is not None:
-                    t = tracker.track                 # the far picture, tracked on the way in: more views
-                    if t is not None and tracker.last_col is not None and abs(look.column - tracker.last_col) <= 2:
-                        s = Sighting("hall", list(t.views), Counter(t.votes), list(t.steps), list(t.sizes))
-                    s.views.append((look.rgb, look.centre))
-                    s.steps.append(self.steps)
-                    s.sizes.append(look.size)
-                    s.votes[look.place] += 1
+                s = self._far_picture(tracker) if FAR_PICTURE else self._hall_sighting(look, tracker)
                 return CfEnd("hall", [s] if s.views else [], k)
             seen = tracker.update(look, self.steps)
             if seen is not None and (_majority(seen.votes) in ignore
                                      or (seen.side in ("left", "right") and _recognised(seen.votes) in halls)):
                 seen = None
             if seen is not None and sum(t == "hall" for t in types) >= 2:
-                seen.side = "hall"                    # the hall's own picture, on its far wall
-                return CfEnd("hall", [seen], k)
+                if FAR_PICTURE and seen.side in ("left", "right"):
+                    seen = None                       # a hall side wall's picture, leaving the view at the mouth
+                else:
+                    seen.side = "hall"                # the hall's own picture, on its far wall
+                    return CfEnd("hall", [seen], k)
             if seen is not None:
                 found = [seen]
                 if seen.side in ("left", "right"):
@@ -412,6 +453,43 @@ class Explorer:
             if still >= NO_PROGRESS_STEPS:
                 return CfEnd("dead end", [], k)
         return CfEnd("timeout", [], CF_LIMIT)
+
+    def _hall_sighting(self, look: Look, tracker: Tracker) -> Sighting:
+        """The hall's picture as the most picture-like region of the frame where pd said hall (with
+        its track's views); before FAR_PICTURE."""
+        s = Sighting("hall")
+        if look.region is not None:
+            t = tracker.track
+            if t is not None and tracker.last_col is not None and abs(look.column - tracker.last_col) <= 2:
+                s = Sighting("hall", list(t.views), Counter(t.votes), list(t.steps), list(t.sizes))
+            s.views.append((look.rgb, look.centre))
+            s.steps.append(self.steps)
+            s.sizes.append(look.size)
+            s.votes[look.place] += 1
+        return s
+
+    def _far_picture(self, tracker: Tracker) -> Sighting:
+        """A hall mouth's own picture: the one on the far wall, nearest straight ahead (FAR_COLUMNS),
+        from views on the spot at FAR_LOOK_RAD (with the track's views if that picture was tracked on
+        the way in).  The most picture-like region can be a side wall's picture, which belongs to
+        another mouth: of 21 hall pictures written in 4 val buildings, 13 were not the picture of
+        the mouth nearest the robot (9 another mouth's, 4 written outside the hall)."""
+        s = Sighting("hall")
+        mid = (self.eyes.cols - 1) / 2
+        t = tracker.track
+        if t is not None and tracker.last_col is not None and abs(tracker.last_col - mid) <= FAR_COLUMNS:
+            s = Sighting("hall", list(t.views), Counter(t.votes), list(t.steps), list(t.sizes))
+        at = 0.0
+        for a in FAR_LOOK_RAD:
+            at += self._rotate(a - at)
+            look = self.eyes.central(self.body.observe(), FAR_COLUMNS)
+            if look.region is not None:
+                s.views.append((look.rgb, look.centre))
+                s.steps.append(self.steps)
+                s.sizes.append(look.size)
+                s.votes[look.place] += 1
+        self._rotate(-at)
+        return s
 
     def _cf_on(self, beh, metres: float) -> float:
         """Go on along the corridor for ``metres`` of own odometry, as the executor does after a door's
@@ -765,7 +843,31 @@ class Explorer:
         self.activations += len(res.activations)
         self.on_event(ExploreEvent("navigate", self.activations, steps=res.steps, ok=res.success,
                                    place=res.believed_place, detail=res.failure or ""))
+        if res.success:
+            for u, b, v in res.executed:
+                self.confirmed[(self.rec.resolve(u), b, self.rec.resolve(v))] += 1
+        elif DOUBT_EDGES:
+            failed = [a for a in res.activations if not a.ok]
+            if failed and not res.interrupted:
+                self._doubt(failed[-1].triplets)
         return plan[-1][2] if res.success else None
+
+    def _doubt(self, triplets: list) -> None:
+        """A plan failed in the activation that ran ``triplets``: each is doubted once more, and one
+        doubted more often than plans over it succeeded is dropped, its (place, behavior) untried again
+        (at most REDO_TRIES times), so that exploring it afresh records where it really leads."""
+        g = self.rec.graph
+        for u, b, v in triplets:
+            key = (self.rec.resolve(u), b, self.rec.resolve(v))
+            if not g.has_edge(key[0], key[2]) or g.edges[key[0], key[2]]["behavior"] != b:
+                continue
+            self.doubts[key] += 1
+            if self.doubts[key] > self.confirmed[key] and self.redone[(key[0], b)] < REDO_TRIES:
+                g.remove_edge(key[0], key[2])
+                self.redone[(key[0], b)] += 1
+                self.tries[(key[0], b)] = 0
+                self.impossible.discard((key[0], b))
+                self.on_event(ExploreEvent("dropped", self.activations, b, key))
 
     def _relocalise(self) -> str | None:
         """Lost: follow the corridor (turning round at dead ends) until a picture says where we are."""

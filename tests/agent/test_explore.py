@@ -193,6 +193,44 @@ def test_the_hall_survey_finds_the_exits_of_each_mouth_and_turns_back():
         world.close()
 
 
+def test_a_hall_mouth_is_named_by_the_picture_on_its_far_wall():
+    """At each mouth of a hall the views kept for naming it show that mouth's own picture (on the wall
+    facing it), not a side wall's (another mouth's, which the most picture-like region often was), and
+    the robot ends as it stood.  Which picture a view shows is read from the simulator's segmentation."""
+    import math
+    import torch
+    from agent.cli_explore import _PoseLog
+    from agent.explore import Tracker
+    from sim.body import SimBody
+    from sim.floorplan import HALL_HALF, SIDE_VEC, generate
+    from sim.world import World
+    torch.set_num_threads(1)
+    plan = generate(500000, 8)
+    (hall,) = plan.halls
+    world = World(plan)
+    place_of = {b: lm.place for lid, b in world.landmark_bodies.items()
+                for lm in plan.landmarks if lm.id == lid}
+    try:
+        for side in hall.exits:
+            (cx, cy), (sx, sy) = hall.rect.center, SIDE_VEC[side]
+            world.reset_robot(cx + sx * (HALL_HALF - 0.3), cy + sy * (HALL_HALF - 0.3), math.atan2(-sy, -sx))
+            start = world.pose()
+            body = _PoseLog(SimBody(world), world)
+            ex = Explorer(body)
+            s = ex._far_picture(Tracker(ex.eyes.cols))
+            assert s.views and s.side == "hall", side
+            assert world.pose() == pytest.approx(start, abs=1e-6)
+            for (_, region), step in zip(s.views, s.steps):
+                world.reset_robot(*body.poses[step])
+                _, seg = world.render()
+                c = region % ex.eyes.cols
+                shown = Counter(place_of.get(b) for b in np.asarray(seg)[:, max(0, c - 1) * 16:(c + 2) * 16].ravel())
+                shown.pop(None, None)
+                assert shown.most_common(1)[0][0] == f"{hall.id}{side}", side
+    finally:
+        world.close()
+
+
 def test_a_surveyed_hall_mouth_offers_only_its_exits():
     ex = Explorer(_NoBody())
     ex.rec.place("L5", "hall", landmark="L5", exits="chl chr")
@@ -347,6 +385,29 @@ def test_a_start_picture_not_found_leaves_the_start_office_unnamed():
     assert ex._start_met and ex.moved_by == "cf"
 
 
+def test_an_edge_a_plan_failed_over_is_dropped_and_tried_again():
+    """Most wrong edges were recorded from a wrong belief of where the robot stood; a plan over one
+    fails.  Such an edge is dropped and its (place, behavior) untried again, once; an edge that plans
+    ran over successfully more often than they failed stays."""
+    from agent.explore import REDO_TRIES
+    events = []
+    ex = Explorer(_NoBody(), on_event=events.append)
+    ex.rec.add(ex.rec.door({"L1": "left"}), "cf", ex.rec.door({"L2": "left"}))
+    ex.rec.add("door-L2-left", "cf", ex.rec.door({"L3": "right"}))
+    ex.tries[("door-L1-left", "cf")] = 1
+    ex.impossible.add(("door-L1-left", "cf"))
+    ex.confirmed[("door-L2-left", "cf", "door-L3-right")] = 1
+    ex._doubt([("door-L1-left", "cf", "door-L2-left"), ("door-L2-left", "cf", "door-L3-right")])
+    g = ex.rec.graph
+    assert not g.has_edge("door-L1-left", "door-L2-left") and g.has_edge("door-L2-left", "door-L3-right")
+    assert ("door-L1-left", "cf") in ex._todo()
+    assert [e.kind for e in events] == ["dropped"] and events[0].triplet == ("door-L1-left", "cf", "door-L2-left")
+    for _ in range(REDO_TRIES + 1):         # re-recorded and failed again: dropped REDO_TRIES times in all
+        ex.rec.add("door-L1-left", "cf", "door-L2-left")
+        ex._doubt([("door-L1-left", "cf", "door-L2-left")])
+    assert g.has_edge("door-L1-left", "door-L2-left") and len(events) == REDO_TRIES
+
+
 def test_the_belief_benchmark_sorts_recorded_edges_by_cause():
     """benchmarks/explore_beliefs.py: a wrong triplet is blamed on the start belief, the end's name
     or the motion, from the true places at its start and end."""
@@ -364,3 +425,4 @@ def test_the_belief_benchmark_sorts_recorded_edges_by_cause():
     assert mod.classify(truth, match, ("a", "cf", "c"), "A", "C") == "motion wrong"
     assert mod.classify(truth, match, ("h", "chl", "d"), "H", "D") == "right"       # ch + cf as one
     assert mod.classify(truth, match, ("x", "cf", "b"), "A", "B") == "unmatched"
+
