@@ -455,8 +455,8 @@ class Explorer:
         return CfEnd("timeout", [], CF_LIMIT)
 
     def _hall_sighting(self, look: Look, tracker: Tracker) -> Sighting:
-        """The hall's picture as the most picture-like region of the frame where pd said hall (with
-        its track's views); before FAR_PICTURE."""
+        """The hall's picture as the most picture-like region of the frame where pd said hall, with
+        its track's views (the rule in use; FAR_PICTURE switches to _far_picture)."""
         s = Sighting("hall")
         if look.region is not None:
             t = tracker.track
