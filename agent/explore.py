@@ -168,17 +168,14 @@ class Eyes:
         """The frame's picture nearest straight ahead, if its columns' centre lies within ``within``
         columns of the image's middle (other pictures left out, as if not there)."""
         import torch
-        from scipy import ndimage
         desc, obj = self.memory.detector._regions(obs.rgb)
         prob = torch.sigmoid(obj[0]).numpy()
-        on = (prob >= OBJ_MIN).reshape(self.rows, self.cols).sum(0)
-        runs, n = ndimage.label(on)
+        runs, centres = picture_runs(prob, self.rows, self.cols)
         mid = (self.cols - 1) / 2
-        best = min(range(1, n + 1), default=None,
-                   key=lambda i: abs(float(ndimage.center_of_mass(on, runs, i)[0]) - mid))
-        if best is None or abs(float(ndimage.center_of_mass(on, runs, best)[0]) - mid) > within:
+        best = min(range(len(centres)), default=None, key=lambda i: abs(centres[i] - mid))
+        if best is None or abs(centres[best] - mid) > within:
             return Look("hall", None, None, 0.0, 0, [], None, obs.rgb)
-        keep = [k for k in range(prob.size) if runs[k % self.cols] == best]
+        keep = [k for k in range(prob.size) if runs[k % self.cols] == best + 1]
         return self._picture("hall", desc[:, keep], obj[:, keep], prob[keep], obs.rgb, keep)
 
     def _picture(self, place_type, desc, obj, prob, rgb, index: list[int] | None = None) -> Look:
@@ -214,6 +211,16 @@ class Eyes:
                                     len(mem.places))[0]
         best = int(alpha.argmax())
         return mem.places[best] if float(alpha[best]) > mem.detector.unknown_score else None
+
+
+def picture_runs(prob: np.ndarray, rows: int, cols: int) -> tuple[np.ndarray, list[float]]:
+    """The pictures in view as runs of region-grid columns with a region over OBJ_MIN: each column's
+    run label (0: none; run ``i`` is label ``i + 1``) and each run's centre column, weighted by its
+    regions per column."""
+    from scipy import ndimage
+    on = (prob >= OBJ_MIN).reshape(rows, cols).sum(0)
+    runs, n = ndimage.label(on)
+    return runs, [float(c) for (c,) in ndimage.center_of_mass(on, runs, range(1, n + 1))]
 
 
 def region_box(region: int, rows: int, cols: int, h: int = 120, w: int = 160) -> tuple[int, int, int, int]:
@@ -526,13 +533,10 @@ class Explorer:
         current frame, the robot turned ``heading`` deg: one per run of image-region columns with a
         region over OBJ_MIN, at the run's centre."""
         import torch
-        from scipy import ndimage
         _, obj = self.memory.detector._regions(self.body.observe().rgb)
         cols = self.eyes.cols
-        on = (torch.sigmoid(obj[0]).numpy() >= OBJ_MIN).reshape(self.eyes.rows, cols).sum(0)
-        runs, n = ndimage.label(on)
-        centres = ndimage.center_of_mass(on, runs, range(1, n + 1))      # weighted by regions per column
-        return [heading + ((cols - 1) / 2 - float(c)) * FOV_DEG / cols for (c,) in centres]
+        _, centres = picture_runs(torch.sigmoid(obj[0]).numpy(), self.eyes.rows, cols)
+        return [heading + ((cols - 1) / 2 - c) * FOV_DEG / cols for c in centres]
 
     def _survey_hall(self) -> set[str]:
         """The ch behaviors a hall mouth allows, from the pictures on its walls (see SURVEY_RIGHT_DEG):
