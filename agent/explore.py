@@ -180,14 +180,15 @@ class Eyes:
 
     def _picture(self, place_type, desc, obj, prob, rgb, index: list[int] | None = None) -> Look:
         """The Look of the most picture-like region among these (``index``: their grid regions)."""
-        index = list(range(prob.size)) if index is None else index
         r = int(prob.argmax())
         if prob[r] < OBJ_MIN:
             return Look(place_type, None, None, float(prob[r]), 0, [], None, rgb)
-        prob_r, r = float(prob[r]), index[r]
-        full = np.zeros(self.rows * self.cols)
-        full[index] = prob
-        prob = full
+        prob_r = float(prob[r])
+        if index is not None:                 # a subset: back to the whole grid, the rest not there
+            r = index[r]
+            full = np.zeros(self.rows * self.cols, prob.dtype)
+            full[index] = prob
+            prob = full
         on = np.nonzero(prob >= OBJ_MIN)[0]
         others = [int(k) for k in on if abs(int(k) % self.cols - r % self.cols) > 2]
         mine = [int(k) for k in on if abs(int(k) % self.cols - r % self.cols) <= 2]
