@@ -1,7 +1,8 @@
 """``behavenav train``: train one model or all of them from a datagen dataset.
 
 Model families register here by module: each module exposes ``MODELS`` (names it trains) and
-``train(model, data, out, epochs, seed) -> dict`` (a report with at least the output weight path).
+``train(model, data, out, epochs, seed, init=None) -> dict`` (a report with at least the output weight
+path; ``init``, a weight file to start from, is passed only when ``--init`` is given).
 """
 from __future__ import annotations
 
@@ -38,6 +39,9 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, metavar="DIR", help="where weights, plots and reports go")
     p.add_argument("--epochs", type=int, default=None, metavar="E", help="epochs (default: the model's own)")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
+    p.add_argument("--init", default=None, metavar="PATH",
+                   help="start from this weight file instead of random weights (fine-tuning; same architecture, "
+                        "e.g. oio from agent/weights/oo.pt); one --model only")
     p.set_defaults(func=run)
     return p
 
@@ -48,8 +52,11 @@ def run(args: argparse.Namespace) -> int:
         raise BehavenavError(f"unknown model {args.model!r}; accepted: all {' '.join(models) or '(none installed)'}")
     if args.epochs is not None and args.epochs < 1:
         raise BehavenavError(f"--epochs must be >= 1, got {args.epochs}")
+    if args.init is not None and args.model == "all":
+        raise BehavenavError("--init starts one model from a weight file; give --model NAME, not all")
     names = list(models) if args.model == "all" else [args.model]
+    extra = {} if args.init is None else {"init": args.init}
     for name in names:
-        report = models[name].train(name, args.data, args.out, args.epochs, args.seed)
+        report = models[name].train(name, args.data, args.out, args.epochs, args.seed, **extra)
         print(json.dumps({"model": name, **report}, default=str))
     return 0

@@ -122,6 +122,17 @@ def load_family(data: str | Path, family: str, frames: int, stride: int,
     return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
 
 
+def _init_from(net, path: str | Path) -> None:
+    """Start ``net`` from the weights in ``path`` (another family's, e.g. oio from oo: both leave an
+    office from any pose, and oo has five times the frames); the architecture must match."""
+    from agent.weights import load_state, load_weights
+    ckpt = load_weights(path, None)
+    if ckpt.get("arch") != net.arch():
+        raise BehavenavError(f"weight file {path} has architecture {ckpt.get('arch')}, the model to train "
+                             f"has {net.arch()}; --init needs the same one")
+    load_state(net, ckpt, path)
+
+
 def split_buildings(building: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Boolean masks (train, val) over frames: every VAL_EVERY-th building (sorted seeds, starting with
     the second) is validation; with a single building there is no validation."""
@@ -215,7 +226,7 @@ def loss_plot(path: Path, title: str, train: list[float], val: list[float], best
 def train(model: str, data: str | Path, out: str | Path, epochs: int | None = None, seed: int = 0, *,
           width: int = WIDTH, frames: int | None = None, stride: int | None = None, batch: int = BATCH,
           lr: float = LR, flip: bool = True, max_shards: int | None = None, omega_bins: int | None = None,
-          progress: bool = True) -> dict[str, Any]:
+          init: str | Path | None = None, progress: bool = True) -> dict[str, Any]:
     """Train family ``model`` on ``data``; write weights, loss plot and report to ``out``; return the report."""
     import torch
     from tqdm import tqdm
@@ -231,6 +242,10 @@ def train(model: str, data: str | Path, out: str | Path, epochs: int | None = No
     omega_bins = cfg["omega_bins"] if omega_bins is None else int(omega_bins)
     if epochs < 1:
         raise BehavenavError(f"epochs must be >= 1, got {epochs}")
+    torch.manual_seed(seed)
+    net = NavNet(frames, stride, width, omega_bins=omega_bins)
+    if init is not None:            # a bad --init fails before the data are read
+        _init_from(net, init)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     d = load_family(data, model, frames, stride, max_shards)
@@ -240,13 +255,14 @@ def train(model: str, data: str | Path, out: str | Path, epochs: int | None = No
     tr = np.concatenate([tr] + [tr[d["dagger"][tr]]] * (DAGGER_REPEAT - 1))
     load_s = time.perf_counter() - t0
 
-    torch.manual_seed(seed)
     torch.use_deterministic_algorithms(True)
-    net = NavNet(frames, stride, width, omega_bins=omega_bins)
-    px = d["x"][np.unique(d["stack"][tr])].astype(np.float64) / 4.0
-    mean, std = float(px.mean()), float(px.std())
-    del px
-    net.set_normalisation(mean, std)
+    if init is None:
+        px = d["x"][np.unique(d["stack"][tr])].astype(np.float64) / 4.0
+        mean, std = float(px.mean()), float(px.std())
+        del px
+        net.set_normalisation(mean, std)
+    else:                       # fine-tuning keeps the normalisation the weights were trained with
+        mean, std = float(net.mean), float(net.std)
     steps_per_epoch = max(1, math.ceil(len(tr) / batch))
     opt = torch.optim.Adam(net.parameters(), lr=lr)
     sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=epochs * steps_per_epoch, eta_min=lr * 0.02)
@@ -288,7 +304,7 @@ def train(model: str, data: str | Path, out: str | Path, epochs: int | None = No
         else " ".join(shlex.quote(a) for a in sys.argv),
         "family": model, "behaviors": behaviors_of(model), "data": [str(p) for p in datasets(data)],
         "seed": seed, "epochs": epochs, "mirror_augmentation": flip, "best_epoch": best_epoch + 1, "batch": batch, "lr": lr,
-        "optimizer": "Adam, cosine decay", "omega_bins": omega_bins,
+        "optimizer": "Adam, cosine decay", "omega_bins": omega_bins, "init": None if init is None else str(init),
         "loss": "MSE of (vx/MAX_VX, vy/MAX_VY, omega/MAX_OMEGA)" if not omega_bins else
         f"MSE of (vx/MAX_VX, vy/MAX_VY) + {OMEGA_CE} x cross-entropy of omega/MAX_OMEGA's two-hot bins",
         "image_mean": mean, "image_std": std,

@@ -774,7 +774,8 @@ def train_lmpd(data, out, epochs: int | None, seed: int, arch: dict | None = Non
             "seconds": seconds, "mean": net.norm.mean.flatten().tolist(), "std": net.norm.std.flatten().tolist(),
             "keys_per_place": keys_per_place, "pooled_keys": pooled_keys, "train_designs": "design % 5 != 0", "lr": lr, "teacher": teacher,
             "init": str(init) if init is not None else None,
-            "command": f"behavenav train --model lmpd --data {data} --out {out} --epochs {epochs} --seed {seed}"}
+            "command": f"behavenav train --model lmpd --data {data} --out {out} --epochs {epochs} --seed {seed}"
+                       + (f" --init {init}" if init is not None else "")}
     path = save_weights(out / "lmpd.pt", "lmpd", arch, net.state_dict(), meta)
     plot = _plot(out / "lmpd-loss.png", {"train cross-entropy (smoothed)": (list(range(1, len(losses) + 1)), _smooth(losses)),
                                          "val error x10": (val_x, [10 * (1 - a) for a in val_acc]),
@@ -873,16 +874,20 @@ def evaluate_lmpd_buildings(net_or_detector, buildings: list[dict], use_boxes: b
 
 
 # =========================================================================================== entry points
-def train(model: str, data, out, epochs: int | None, seed: int) -> dict:
-    """``behavenav train --model pd|lmpd``: train on a perception data folder (:func:`make_perception_data`)."""
+def train(model: str, data, out, epochs: int | None, seed: int, init: str | Path | None = None) -> dict:
+    """``behavenav train --model pd|lmpd``: train on a perception data folder (:func:`make_perception_data`);
+    ``init`` (lmpd only): an lmpd weight file to continue from."""
     import torch
     if model not in MODELS:
         raise BehavenavError(f"unknown perception model {model!r}; accepted: {' '.join(MODELS)}")
+    if init is not None and model != "lmpd":
+        raise BehavenavError(f"--init is not supported for {model}; it is for lmpd and the navigational behaviors")
     # OMP_NUM_THREADS, when set, wins (e.g. 1 each to train pd and lmpd side by side)
     torch.set_num_threads(int(os.environ.get("OMP_NUM_THREADS") or max(1, min(os.cpu_count() or 1, 4))))
     if model == "pd":
         return train_pd(data, out, epochs, seed)
-    return train_lmpd(data, out, epochs, seed)
+    # continuing from trained weights needs no teacher forcing of the region weights
+    return train_lmpd(data, out, epochs, seed, init=init, teacher=0.4 if init is None else 0.0)
 
 
 def main(argv: list[str] | None = None) -> int:

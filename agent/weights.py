@@ -36,8 +36,9 @@ def shipped(model: str) -> Path:
     return SHIPPED / f"{model}.pt"
 
 
-def load_weights(path: str | Path, model: str) -> dict[str, Any]:
-    """The checkpoint dict of ``model`` from ``path``; BehavenavError naming the file on any problem."""
+def load_weights(path: str | Path, model: str | None) -> dict[str, Any]:
+    """The checkpoint dict of ``model`` (None: of any model) from ``path``; BehavenavError naming the
+    file on any problem."""
     import torch
     path = Path(path)
     if not path.is_file():
@@ -50,7 +51,7 @@ def load_weights(path: str | Path, model: str) -> dict[str, Any]:
                              f"{str(exc).splitlines()[0] if str(exc) else ''}") from None
     if not isinstance(ckpt, dict) or ckpt.get("format") != FORMAT:
         raise BehavenavError(f"weight file {path} is not a behavenav weight file (format {FORMAT!r} expected)")
-    if ckpt.get("model") != model:
+    if model is not None and ckpt.get("model") != model:
         raise BehavenavError(f"weight file {path} holds model {ckpt.get('model')!r}, not {model!r}")
     return ckpt
 

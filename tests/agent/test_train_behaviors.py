@@ -131,6 +131,41 @@ def test_train_cli(data, tmp_path, capsys):
     assert json.loads(line)["model"] == "cf" and (tmp_path / "cf.pt").is_file()
 
 
+def test_fine_tuning_starts_from_the_given_weights_and_keeps_their_normalisation(data, tmp_path):
+    """--init: with a vanishing learning rate the trained weights are the initial ones, the image
+    normalisation is theirs (not recomputed from the new data), and the weight file records the start."""
+    a = train("cf", data, tmp_path / "a", 1, 0, width=4, batch=64, progress=False)
+    start = load_weights(a["weights"], "cf")
+    start["state"]["mean"].fill_(42.0)                       # not what these frames would give
+    torch.save(start, tmp_path / "start.pt")
+    b = train("cf", data, tmp_path / "b", 1, 1, width=4, batch=64, lr=1e-12, init=tmp_path / "start.pt",
+              progress=False)
+    ck = load_weights(b["weights"], "cf")
+    params = [k for k in ck["state"] if k.endswith(".weight") or k.endswith(".bias")]
+    assert params and all(torch.allclose(ck["state"][k], start["state"][k], atol=1e-6) for k in params)
+    assert float(ck["state"]["mean"]) == 42.0 and ck["meta"]["image_mean"] == 42.0
+    assert ck["meta"]["init"] == str(tmp_path / "start.pt")
+    fresh = train("cf", data, tmp_path / "c", 1, 1, width=4, batch=64, lr=1e-12, progress=False)
+    assert not torch.allclose(load_weights(fresh["weights"], "cf")["state"]["convs.0.weight"],
+                              start["state"]["convs.0.weight"])
+
+
+def test_fine_tuning_from_weights_of_another_shape_or_no_file_is_a_clear_error(data, tmp_path):
+    a = train("cf", data, tmp_path / "a", 1, 0, width=4, batch=64, progress=False)
+    with pytest.raises(BehavenavError, match=r"cf\.pt has architecture .*--init needs the same one"):
+        train("cf", data, tmp_path / "b", 1, 0, width=8, batch=64, init=a["weights"], progress=False)
+    with pytest.raises(BehavenavError, match="nothing.pt .*does not exist"):
+        train("cf", data, tmp_path / "b", 1, 0, init=tmp_path / "nothing.pt", progress=False)
+    assert not (tmp_path / "b").exists()                     # failed before anything was written
+
+
+def test_train_cli_init_needs_one_model_and_a_model_that_takes_it(data, tmp_path, capsys):
+    assert main(["train", "--model", "all", "--data", str(data), "--out", str(tmp_path), "--init", "x.pt"]) != 0
+    assert "--init starts one model" in capsys.readouterr().err
+    assert main(["train", "--model", "pd", "--data", str(data), "--out", str(tmp_path), "--init", "x.pt"]) != 0
+    assert "--init is not supported for pd" in capsys.readouterr().err
+
+
 def test_mirror_augmentation_flips_image_turns_and_subgoal():
     rng = np.random.default_rng(0)
     d = {"x": rng.integers(0, 1021, (2, 60, 80)).astype(np.uint16), "stack": np.array([[0], [1]]),

@@ -132,6 +132,16 @@ def test_lmpd_training_continues_from_a_weight_file(tiny_data, tmp_path):
     assert not torch.equal(ca["state"]["key.weight"], cb["state"]["key.weight"])   # and trained further
 
 
+def test_train_cli_continues_lmpd_from_init_without_teacher_forcing(tiny_data, tmp_path, capsys):
+    from agent.train_perception import train_lmpd
+    a = train_lmpd(tiny_data, tmp_path / "a", 1, 0, progress=False, steps_per_epoch=2)
+    assert main(["train", "--model", "lmpd", "--data", str(tiny_data), "--out", str(tmp_path / "b"),
+                 "--epochs", "1", "--init", a["weights"]]) == 0
+    meta = load_weights(tmp_path / "b" / "lmpd.pt", "lmpd")["meta"]
+    assert meta["init"] == a["weights"] and meta["teacher"] == 0.0
+    assert meta["command"].endswith(f"--init {a['weights']}")
+
+
 def test_sibling_designs_share_colours_in_small_groups():
     from collections import Counter
     from agent.train_perception import sibling_designs
