@@ -16,6 +16,10 @@ rendered with ``--seed``:
   picture hidden) that are answered with any place.  Passing accuracy: views that look along a
   picture's wall, as the executor's cf sees it while it drives past (35-85 deg off the picture's normal,
   steeper than any other view), answered with that place; counted apart from the accuracy.
+
+``--png-dir DIR`` draws what went wrong, for a person to judge whether one frame could have told:
+``pd-failures.png`` (every misclassified place view, true and predicted type, distance to the wall
+ahead) and ``lmpd-failures.png`` (wrongly answered views of written pictures, the picture's box in red).
 """
 from __future__ import annotations
 
@@ -30,9 +34,16 @@ from agent.errors import BehavenavError
 from agent.vocabulary import PLACE_TYPES
 
 
+#: at most this many frames per failure sheet (the first ones, in building order)
+SHEET_MAX = 60
+SHEET_COLUMNS = 6
+
+
 def evaluate(buildings: int = 10, seed: int = 0, pd_weights=None, lmpd_weights=None, offices: int = 16,
-             place_views: int = 30, landmark_views: int = 4, progress: bool = True, passing_views: int = 4) -> dict:
-    """The perception report as a dict (see the module docstring)."""
+             place_views: int = 30, landmark_views: int = 4, progress: bool = True, passing_views: int = 4,
+             png_dir=None) -> dict:
+    """The perception report as a dict (see the module docstring); with ``png_dir``, the failure
+    sheets too (their paths under ``"pngs"``)."""
     from tqdm import tqdm
     from agent.perception import LandmarkDetector, PlaceDetector
     from agent.train_perception import (MIN_LANDMARK_PX, evaluate_lmpd_buildings, pd_confusion,
@@ -48,6 +59,7 @@ def evaluate(buildings: int = 10, seed: int = 0, pd_weights=None, lmpd_weights=N
     pd, lm = PlaceDetector(pd_weights), LandmarkDetector(lmpd_weights)
     conf = np.zeros((len(PLACE_TYPES), len(PLACE_TYPES)), int)
     parts = []
+    pd_tiles, lm_tiles = [], []
     for i in tqdm(range(buildings), desc="eval perception", unit="building", disable=not progress):
         bseed = building_seed("eval", i)
         plan = perception_building(bseed, "eval", offices)
@@ -56,8 +68,14 @@ def evaluate(buildings: int = 10, seed: int = 0, pd_weights=None, lmpd_weights=N
         m = views["kind"] == 0
         if m.any():
             pred = pd.predict_batch(views["rgb"][m])
-            conf += np.array(pd_confusion(pred, views["place_type"][m].astype(int)))
-        parts.append(evaluate_lmpd_buildings(lm, [views]))
+            true = views["place_type"][m].astype(int)
+            conf += np.array(pd_confusion(pred, true))
+            if png_dir is not None:
+                pd_tiles += _pd_failure_tiles(plan, views, np.flatnonzero(m), pred, true, bseed)
+        fails: list | None = [] if png_dir is not None else None
+        parts.append(evaluate_lmpd_buildings(lm, [views], failures=fails))
+        if fails:
+            lm_tiles += _lmpd_failure_tiles(views, fails, bseed)
     n = int(conf.sum())
     sums = {k: sum(p[k] for p in parts) for k in ("correct", "images", "false_detections", "negatives",
                                                   "hidden_false", "hidden", "places_written",
@@ -69,7 +87,14 @@ def evaluate(buildings: int = 10, seed: int = 0, pd_weights=None, lmpd_weights=N
             got = by_n.setdefault(k, [0, 0])
             got[0] += p["correct_by_picture_pixels"][k]
             got[1] += v
+    pngs = {}
+    if png_dir is not None:
+        from sim.sheet import save_sheet
+        for name, tiles in (("pd", pd_tiles), ("lmpd", lm_tiles)):
+            if tiles:
+                pngs[name] = str(save_sheet(tiles[:SHEET_MAX], Path(png_dir) / f"{name}-failures.png", SHEET_COLUMNS))
     return {
+        "pngs": pngs,
         "pd": {"accuracy": float(np.trace(conf) / max(1, n)), "confusion": conf.tolist(), "classes": list(PLACE_TYPES),
                "images": n, "weights": str(pd.path)},
         "lmpd": {"accuracy": sums["correct"] / max(1, sums["images"]),
@@ -89,6 +114,31 @@ def evaluate(buildings: int = 10, seed: int = 0, pd_weights=None, lmpd_weights=N
         "buildings": buildings, "seed": seed, "offices": offices, "designs": "held out (design % 5 == 0)",
         "seconds": round(time.time() - t0, 1),
     }
+
+
+def _pd_failure_tiles(plan, views: dict, rows: np.ndarray, pred: np.ndarray, true: np.ndarray, bseed: int) -> list:
+    from agent.train_perception import free_ahead
+    from sim.kinematics import wall_boxes
+    from sim.sheet import tile
+    boxes = wall_boxes(plan)
+    out = []
+    for j in np.flatnonzero(pred != true):
+        x, y, yaw = (float(v) for v in views["pose"][rows[j]])
+        out.append(tile(views["rgb"][rows[j]],
+                        f"{PLACE_TYPES[true[j]]} seen as {PLACE_TYPES[pred[j]]}\n"
+                        f"building {bseed} view {rows[j]}\n"
+                        f"({x:.1f}, {y:.1f}) {np.degrees(yaw):.0f} deg, wall {free_ahead(boxes, x, y, yaw):.1f} m ahead"))
+    return out
+
+
+def _lmpd_failure_tiles(views: dict, fails: list, bseed: int) -> list:
+    from agent.train_perception import KIND_NAMES
+    from sim.sheet import tile
+    return [tile(views["rgb"][i], f"{truth} answered {answer or 'unknown'}\n"
+                                  f"building {bseed} view {i} ({KIND_NAMES[int(views['kind'][i])]})\n"
+                                  f"picture {int(views['landmark_pixels'][i])} px",
+                 views["landmark_box"][i])
+            for _, i, truth, answer in fails]
 
 
 def format_report(r: dict) -> str:
@@ -116,12 +166,15 @@ def format_report(r: dict) -> str:
                   f"{k} {v:.3f} ({lm['views_by_picture_pixels'][k]})" if v is not None else f"{k} - (0)"
                   for k, v in lm["accuracy_by_picture_pixels"].items()),
               "", f"({r['seconds']} s)"]
+    for name, path in r.get("pngs", {}).items():
+        lines.append(f"{name} failures drawn in {path}")
     return "\n".join(lines)
 
 
 def run(args: argparse.Namespace) -> int:
     report = evaluate(args.buildings, args.seed, args.pd, args.lmpd, args.offices, args.place_views,
-                      args.landmark_views, progress=not args.quiet, passing_views=args.passing_views)
+                      args.landmark_views, progress=not args.quiet, passing_views=args.passing_views,
+                      png_dir=args.png_dir)
     print(format_report(report))
     if args.json:
         path = Path(args.json)
@@ -146,6 +199,8 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--landmark-views", type=int, default=4, metavar="N", help="test views per picture")
     p.add_argument("--passing-views", type=int, default=4, metavar="N",
                    help="views per picture along its wall, as a cf drives past it (default 4; 0: none)")
+    p.add_argument("--png-dir", metavar="DIR", default=None,
+                   help="draw the misclassified views into DIR/pd-failures.png and DIR/lmpd-failures.png")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
     return p

@@ -798,7 +798,7 @@ def _colour_siblings(b: dict, written) -> list:
 
 
 def evaluate_lmpd_buildings(net_or_detector, buildings: list[dict], use_boxes: bool = False,
-                            leave_out_every: int = 5) -> dict:
+                            leave_out_every: int = 5, failures: list | None = None) -> dict:
     """Per building: write a memory from its tour views (key region picked by the objectness head, or
     by the ground-truth box with ``use_boxes``), leaving every ``leave_out_every``-th place (sorted by
     name) unwritten, then detect on every other view.  Accuracy over views whose most visible picture
@@ -807,7 +807,9 @@ def evaluate_lmpd_buildings(net_or_detector, buildings: list[dict], use_boxes: b
     hidden); unwritten rejection rate: views of the unwritten places' pictures answered None; sibling
     accuracy: on views of written pictures that share both colours with another written one.  Passing
     views (kind 4, if the data has them) are counted apart, in ``passing_accuracy``: they are steeper
-    than every other view, and are what the executor's cf needs."""
+    than every other view, and are what the executor's cf needs.  ``failures``, when given, gets a
+    (building index, view index, true place, answer or None) tuple per wrongly answered view of a written
+    picture."""
     from agent.perception import LandmarkDetector, LandmarkMemory
     det = net_or_detector if isinstance(net_or_detector, LandmarkDetector) else LandmarkDetector.from_net(net_or_detector)
     buckets = ((MIN_LANDMARK_PX, 300), (300, 1000), (1000, 10 ** 9))
@@ -815,7 +817,7 @@ def evaluate_lmpd_buildings(net_or_detector, buildings: list[dict], use_boxes: b
          "places_written": 0, "unwritten_rejected": 0, "unwritten": 0, "passing_correct": 0, "passing": 0,
          "sibling_correct": 0, "sibling_images": 0}
     by = {f"{lo}-{hi if hi < 10 ** 9 else 'max'}px": [0, 0] for lo, hi in buckets}
-    for b in buildings:
+    for bi, b in enumerate(buildings):
         mem = LandmarkMemory(det)
         tour = np.nonzero((b["kind"] == 3) & (b["landmark_pixels"] >= 2 * MIN_LANDMARK_PX))[0]
         places = b["landmark_place"]
@@ -845,6 +847,8 @@ def evaluate_lmpd_buildings(net_or_detector, buildings: list[dict], use_boxes: b
         if len(pos):
             got = mem.detect_batch(b["rgb"][pos])
             ok = np.array([g.place == str(places[i]) for g, i in zip(got, pos)])
+            if failures is not None:
+                failures += [(bi, int(i), str(places[i]), g.place) for g, i, k in zip(got, pos, ok) if not k]
             c["correct"] += int(ok.sum())
             c["images"] += len(pos)
             sib = np.isin(places[pos], _colour_siblings(b, mem.places))

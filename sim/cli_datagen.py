@@ -175,18 +175,16 @@ def contact_sheet(folder: str | Path, path: str | Path, n: int = SHEET_FRAMES, c
     """A grid of frames spread over the shards with their labels: behavior, kind, command, place type,
     and the landmark's box drawn in red (colour frames where the frame has RGB)."""
     import numpy as np
-    from PIL import Image, ImageDraw, ImageFont
     from agent.vocabulary import BEHAVIORS, PLACE_TYPES
     from sim.datagen import KINDS
     from sim.dataset import load_shard, shard_paths
+    from sim.sheet import save_sheet, tile
 
     shards = shard_paths(folder)
     if not shards:
         raise BehavenavError(f"{folder} has no finished shards to show")
     per = max(1, -(-n // len(shards)))
     tiles = []
-    scale, text_h = 2, 58
-    font = ImageFont.load_default()
     for sp in shards:
         z = load_shard(sp)
         N = len(z["gray"])
@@ -194,14 +192,6 @@ def contact_sheet(folder: str | Path, path: str | Path, n: int = SHEET_FRAMES, c
             continue
         for i in np.unique(np.linspace(0, N - 1, per + 2)[1:-1].round().astype(int))[:per]:
             ri = int(z["rgb_index"][i])
-            img = Image.fromarray(z["rgb"][ri] if ri >= 0 else z["gray"][i]).convert("RGB")
-            img = img.resize((img.width * scale, img.height * scale), Image.NEAREST)
-            tile = Image.new("RGB", (img.width, img.height + text_h), "white")
-            tile.paste(img, (0, 0))
-            d = ImageDraw.Draw(tile)
-            if z["landmark"][i] >= 0:
-                x0, y0, x1, y1 = (int(v) * scale for v in z["landmark_box"][i])
-                d.rectangle([x0, y0, x1 - 1, y1 - 1], outline=(255, 0, 0), width=2)
             vx, vy, w = z["cmd"][i]
             pt = int(z["place_type"][i])
             lm = (f"lm {z['landmark'][i]} {z['landmark_place'][i]} {z['landmark_pixels'][i]}px"
@@ -210,23 +200,13 @@ def contact_sheet(folder: str | Path, path: str | Path, n: int = SHEET_FRAMES, c
                     f"  b{z['building'][i]} e{z['episode'][i]} s{z['step'][i]}\n"
                     f"cmd {vx:+.2f} {vy:+.2f} {w:+.2f}\n"
                     f"{PLACE_TYPES[pt] if pt >= 0 else '?'}  {lm}")
-            d.multiline_text((4, img.height + 3), text, fill=(0, 0, 0), font=font, spacing=4)
-            tiles.append(tile)
+            tiles.append(tile(z["rgb"][ri] if ri >= 0 else z["gray"][i], text,
+                              z["landmark_box"][i] if z["landmark"][i] >= 0 else None))
             if len(tiles) >= n:
                 break
         if len(tiles) >= n:
             break
-    tw, th = tiles[0].size
-    cols = min(columns, len(tiles))
-    sheet = Image.new("RGB", (cols * (tw + 4) + 4, -(-len(tiles) // cols) * (th + 4) + 4), (200, 200, 200))
-    for k, t in enumerate(tiles):
-        sheet.paste(t, (4 + (k % cols) * (tw + 4), 4 + (k // cols) * (th + 4)))
-    path = Path(path)
-    try:
-        sheet.save(path, format="PNG")
-    except OSError as exc:
-        raise BehavenavError(f"cannot write {path}: {exc.strerror or exc}") from None
-    return path
+    return save_sheet(tiles, path, columns)
 
 
 def show(folder: str) -> int:

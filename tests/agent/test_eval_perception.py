@@ -49,3 +49,29 @@ def test_eval_perception_errors(weights, tmp_path, capsys):
     with pytest.raises(BehavenavError, match="--passing-views"):
         from agent.eval_perception import evaluate
         evaluate(1, pd_weights=weights[0], lmpd_weights=weights[1], passing_views=-1)
+
+
+def test_eval_perception_draws_every_misclassified_view(weights, tmp_path, capsys):
+    """--png-dir: one tile per wrong pd answer and per wrongly answered picture view (untrained weights
+    get plenty of both), six to a row."""
+    from PIL import Image
+    from agent.eval_perception import SHEET_COLUMNS, SHEET_MAX
+    out = tmp_path / "r.json"
+    rc = main(["eval", "perception", "--buildings", "1", "--offices", "2", "--place-views", "2", "--landmark-views", "1",
+               "--pd", str(weights[0]), "--lmpd", str(weights[1]), "--json", str(out), "--quiet", "--seed", "4",
+               "--png-dir", str(tmp_path / "fails")])
+    assert rc == 0
+    assert "pd failures drawn in" in capsys.readouterr().out
+    r = json.loads(out.read_text())
+    wrong = {"pd": r["pd"]["images"] - sum(r["pd"]["confusion"][i][i] for i in range(3)),
+             "lmpd": round(r["lmpd"]["images"] * (1 - r["lmpd"]["accuracy"]))}
+    assert wrong["pd"] > 0 and wrong["lmpd"] > 0
+    for name, n in wrong.items():
+        with Image.open(tmp_path / "fails" / f"{name}-failures.png") as im:
+            w, h = im.size
+        n = min(n, SHEET_MAX)
+        cols = min(SHEET_COLUMNS, n)
+        tw = (w - 4) // cols - 4
+        th = tw * 120 // 160 + 6 + 48
+        assert tw == 320 and h == -(-n // cols) * (th + 4) + 4, name
+    assert set(r["pngs"]) == {"pd", "lmpd"}
