@@ -10,7 +10,9 @@ rendered with ``--seed``:
 * **lmpd**: a memory is written from the building's tour views (three per picture, key regions chosen
   by the network itself, no boxes) of four places in five (every fifth place, by name, is left
   unwritten), then every other view is asked.  Accuracy: views whose most visible picture has at least
-  100 pixels and marks a written place, answered with that place.  Unwritten rejection: views of the
+  100 pixels and marks a written place, answered with that place (and, counted apart, answered with
+  any written place whose picture has 100 pixels in the view: two pictures side by side are both
+  right).  Unwritten rejection: views of the
   unwritten places' pictures answered None.  False detection rate: views
   with no picture pixel at all (place views that show none, and landmark poses re-rendered with every
   picture hidden) that are answered with any place.  Passing accuracy: views that look along a
@@ -80,7 +82,8 @@ def evaluate(buildings: int = 10, seed: int = 0, pd_weights=None, lmpd_weights=N
     sums = {k: sum(p[k] for p in parts) for k in ("correct", "images", "false_detections", "negatives",
                                                   "hidden_false", "hidden", "places_written",
                                                   "unwritten_rejected", "unwritten", "passing_correct", "passing",
-                                                  "sibling_correct", "sibling_images")}
+                                                  "sibling_correct", "sibling_images", "in_view_correct",
+                                                  "in_view_images")}
     by_n: dict[str, list[int]] = {}
     for p in parts:
         for k, v in p["views_by_picture_pixels"].items():
@@ -106,6 +109,7 @@ def evaluate(buildings: int = 10, seed: int = 0, pd_weights=None, lmpd_weights=N
                  "passing_views": sums["passing"],
                  "sibling_accuracy": sums["sibling_correct"] / sums["sibling_images"] if sums["sibling_images"] else None,
                  "sibling_views": sums["sibling_images"],
+                 "accuracy_any_picture_in_view": sums["in_view_correct"] / max(1, sums["in_view_images"]),
                  "images": sums["images"], "negatives": sums["negatives"], "places_written": sums["places_written"],
                  "min_picture_pixels": MIN_LANDMARK_PX,
                  "accuracy_by_picture_pixels": {k: (c / t if t else None) for k, (c, t) in by_n.items()},
@@ -154,6 +158,8 @@ def format_report(r: dict) -> str:
     lines += ["",
               f"lmpd accuracy {lm['accuracy']:.4f} on {lm['images']} views with a picture >= {lm['min_picture_pixels']} px "
               f"({lm['places_written']} places written)",
+              f"     answered with any written picture in view (>= {lm['min_picture_pixels']} px), not only the most "
+              f"visible one: {lm['accuracy_any_picture_in_view']:.4f}",
               f"     false detections {lm['false_detection_rate']:.4f} on {lm['negatives']} views without a picture "
               f"(pictures hidden: {lm['false_detection_rate_hidden_pictures']:.4f})",
               f"     unwritten pictures rejected {lm['unwritten_rejection_rate']:.4f} on {lm['unwritten_views']} views "

@@ -246,26 +246,29 @@ class _Recorder:
         self.body_to_lm = {b: plan.landmarks[lid] for lid, b in world.landmark_bodies.items()}
         self.cols: dict[str, list] = {k: [] for k in ("rgb", "place_type", "landmark", "landmark_pixels",
                                                       "landmark_total", "landmark_box", "landmark_place",
-                                                      "design", "kind", "pose", "target")}
+                                                      "design", "kind", "pose", "target", "places_in_view")}
 
     def render(self, pose):
         from sim.datagen import render
         rgb, seg = render(self.world, pose)
         ids, counts = np.unique(seg, return_counts=True)
-        best, best_n, total = None, 0, 0
+        best, best_n, total, in_view = None, 0, 0, []
         for body, n in zip(ids.tolist(), counts.tolist()):
             if body in self.body_to_lm:
                 total += n
+                if n >= MIN_LANDMARK_PX:
+                    in_view.append(self.body_to_lm[body].place)
                 if n > best_n:
                     best, best_n = body, n
         box = (-1, -1, -1, -1)
         if best is not None:
             rows, cols = np.nonzero(seg == best)
             box = (int(cols.min()), int(rows.min()), int(cols.max()) + 1, int(rows.max()) + 1)
-        return rgb, (self.body_to_lm[best] if best is not None else None), best_n, total, box
+        return (rgb, (self.body_to_lm[best] if best is not None else None), best_n, total, box,
+                ",".join(sorted(in_view)))
 
     def add(self, pose, kind: int, target: int = -1, rendered=None):
-        rgb, lm, n, total, box = rendered if rendered is not None else self.render(pose)
+        rgb, lm, n, total, box, in_view = rendered if rendered is not None else self.render(pose)
         pt = self.plan.place_type_at(pose[0], pose[1])
         c = self.cols
         c["rgb"].append(rgb)
@@ -279,6 +282,7 @@ class _Recorder:
         c["kind"].append(kind)
         c["pose"].append(pose)
         c["target"].append(target)
+        c["places_in_view"].append(in_view)
 
     def arrays(self) -> dict[str, np.ndarray]:
         c, n = self.cols, len(self.cols["kind"])
@@ -294,6 +298,7 @@ class _Recorder:
             "kind": np.array(c["kind"], np.int8),
             "pose": np.array(c["pose"], np.float32).reshape(n, 3),
             "target": np.array(c["target"], np.int16),
+            "places_in_view": np.array(c["places_in_view"], dtype="<U64"),
         }
 
 
@@ -805,7 +810,9 @@ def evaluate_lmpd_buildings(net_or_detector, buildings: list[dict], use_boxes: b
     has >= MIN_LANDMARK_PX pixels and marks a written place (also by picture size); false detection
     rate over views with no picture pixel at all (natural ones, and landmark poses with the pictures
     hidden); unwritten rejection rate: views of the unwritten places' pictures answered None; sibling
-    accuracy: on views of written pictures that share both colours with another written one.  Passing
+    accuracy: on views of written pictures that share both colours with another written one; accuracy
+    with any picture in view: answered with a written place whose picture has >= MIN_LANDMARK_PX pixels
+    in the view, not only the most visible one (two pictures side by side are both right).  Passing
     views (kind 4, if the data has them) are counted apart, in ``passing_accuracy``: they are steeper
     than every other view, and are what the executor's cf needs.  ``failures``, when given, gets a
     (building index, view index, true place, answer or None) tuple per wrongly answered view of a written
@@ -815,7 +822,7 @@ def evaluate_lmpd_buildings(net_or_detector, buildings: list[dict], use_boxes: b
     buckets = ((MIN_LANDMARK_PX, 300), (300, 1000), (1000, 10 ** 9))
     c = {"correct": 0, "images": 0, "false_detections": 0, "negatives": 0, "hidden_false": 0, "hidden": 0,
          "places_written": 0, "unwritten_rejected": 0, "unwritten": 0, "passing_correct": 0, "passing": 0,
-         "sibling_correct": 0, "sibling_images": 0}
+         "sibling_correct": 0, "sibling_images": 0, "in_view_correct": 0, "in_view_images": 0}
     by = {f"{lo}-{hi if hi < 10 ** 9 else 'max'}px": [0, 0] for lo, hi in buckets}
     for bi, b in enumerate(buildings):
         mem = LandmarkMemory(det)
@@ -849,6 +856,10 @@ def evaluate_lmpd_buildings(net_or_detector, buildings: list[dict], use_boxes: b
             ok = np.array([g.place == str(places[i]) for g, i in zip(got, pos)])
             if failures is not None:
                 failures += [(bi, int(i), str(places[i]), g.place) for g, i, k in zip(got, pos, ok) if not k]
+            if "places_in_view" in b:           # data rendered before the column existed lack it
+                seen = [set(str(b["places_in_view"][i]).split(",")) for i in pos]
+                c["in_view_correct"] += sum(g.place is not None and g.place in v for g, v in zip(got, seen))
+                c["in_view_images"] += len(pos)
             c["correct"] += int(ok.sum())
             c["images"] += len(pos)
             sib = np.isin(places[pos], _colour_siblings(b, mem.places))
@@ -872,6 +883,7 @@ def evaluate_lmpd_buildings(net_or_detector, buildings: list[dict], use_boxes: b
             "unwritten_rejection_rate": c["unwritten_rejected"] / max(1, c["unwritten"]),
             "passing_accuracy": c["passing_correct"] / c["passing"] if c["passing"] else None,
             "sibling_accuracy": c["sibling_correct"] / c["sibling_images"] if c["sibling_images"] else None,
+            "accuracy_any_picture_in_view": c["in_view_correct"] / c["in_view_images"] if c["in_view_images"] else None,
             "accuracy_by_picture_pixels": {k: (v[0] / v[1] if v[1] else None) for k, v in by.items()},
             "views_by_picture_pixels": {k: v[1] for k, v in by.items()},
             "correct_by_picture_pixels": {k: v[0] for k, v in by.items()}, **c}

@@ -37,6 +37,9 @@ def test_eval_perception_writes_the_json_report(weights, tmp_path, capsys):
     assert r["lmpd"]["images"] > 0 and r["lmpd"]["negatives"] > 0 and r["seed"] == 4
     assert r["lmpd"]["passing_views"] > 0 and 0 <= r["lmpd"]["passing_accuracy"] <= 1
     assert "passing views" in table
+    # a view answered with its most visible picture has that picture in view: the looser figure is >=
+    assert r["lmpd"]["accuracy"] <= r["lmpd"]["accuracy_any_picture_in_view"] <= 1
+    assert "any written picture in view" in table
 
 
 def test_eval_perception_errors(weights, tmp_path, capsys):

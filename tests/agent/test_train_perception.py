@@ -53,6 +53,11 @@ def test_data_folder(tiny_data):
     assert np.all(b["landmark_total"][b["kind"] == 2] == 0)
     assert np.all(b["landmark_pixels"][b["kind"] == 3] >= 200)
     assert set(b["design"][seen]) <= set(TRAIN_DESIGNS)
+    # every picture with 100 px in view is listed, the most visible one among them when it has 100 px
+    listed = [set(v.split(",")) - {""} for v in b["places_in_view"]]
+    big = b["landmark_pixels"] >= 100
+    assert big.any() and all(str(p) in v for p, v, k in zip(b["landmark_place"], listed, big) if k)
+    assert all(not v for v, t in zip(listed, b["landmark_total"]) if t < 100)
     with pytest.raises(BehavenavError, match="no eval buildings"):
         read_perception_data(tiny_data, "eval")
 
