@@ -45,7 +45,7 @@ def evaluate(buildings: int = 10, seed: int = 0, pd_weights=None, lmpd_weights=N
              place_views: int = 30, landmark_views: int = 4, progress: bool = True, passing_views: int = 4,
              png_dir=None) -> dict:
     """The perception report as a dict (see the module docstring); with ``png_dir``, the failure
-    sheets too (their paths under ``"pngs"``)."""
+    sheets too (under ``"pngs"``: path, views drawn, views wrong)."""
     from tqdm import tqdm
     from agent.perception import LandmarkDetector, PlaceDetector
     from agent.train_perception import (MIN_LANDMARK_PX, evaluate_lmpd_buildings, pd_confusion,
@@ -95,7 +95,8 @@ def evaluate(buildings: int = 10, seed: int = 0, pd_weights=None, lmpd_weights=N
         from sim.sheet import save_sheet
         for name, tiles in (("pd", pd_tiles), ("lmpd", lm_tiles)):
             if tiles:
-                pngs[name] = str(save_sheet(tiles[:SHEET_MAX], Path(png_dir) / f"{name}-failures.png", SHEET_COLUMNS))
+                path = save_sheet(tiles[:SHEET_MAX], Path(png_dir) / f"{name}-failures.png", SHEET_COLUMNS)
+                pngs[name] = {"path": str(path), "drawn": min(len(tiles), SHEET_MAX), "wrong": len(tiles)}
     return {
         "pngs": pngs,
         "pd": {"accuracy": float(np.trace(conf) / max(1, n)), "confusion": conf.tolist(), "classes": list(PLACE_TYPES),
@@ -172,8 +173,9 @@ def format_report(r: dict) -> str:
                   f"{k} {v:.3f} ({lm['views_by_picture_pixels'][k]})" if v is not None else f"{k} - (0)"
                   for k, v in lm["accuracy_by_picture_pixels"].items()),
               "", f"({r['seconds']} s)"]
-    for name, path in r.get("pngs", {}).items():
-        lines.append(f"{name} failures drawn in {path}")
+    for name, png in r.get("pngs", {}).items():
+        part = "" if png["drawn"] == png["wrong"] else f", the first {png['drawn']} of {png['wrong']}"
+        lines.append(f"{name} failures drawn in {png['path']} ({png['drawn']} views{part})")
     return "\n".join(lines)
 
 

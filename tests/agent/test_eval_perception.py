@@ -72,6 +72,7 @@ def test_eval_perception_draws_every_misclassified_view(weights, tmp_path, capsy
     for name, n in wrong.items():
         with Image.open(tmp_path / "fails" / f"{name}-failures.png") as im:
             w, h = im.size
+        assert r["pngs"][name]["wrong"] == n and r["pngs"][name]["drawn"] == min(n, SHEET_MAX)
         n = min(n, SHEET_MAX)
         cols = min(SHEET_COLUMNS, n)
         tw = (w - 4) // cols - 4
