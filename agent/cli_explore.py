@@ -148,7 +148,10 @@ def explore_building(seed: int, offices: int = DEFAULT_OFFICES, start: str = "O1
     score.update(activations=res.activations, steps=res.steps, seconds=round(seconds, 1), seed=seed,
                  offices=offices, start=start, stopped_by=res.stopped_by, untried=res.untried,
                  failed=res.failed, conflicts=res.conflicts, landmarks_written=len(res.memory),
-                 landmark_places=table)
+                 landmark_places=table, cut=res.cut)
+    if res.uncut is not None:
+        before = score_graph(res.uncut, truth, table)
+        score["before_cut"] = {k: before[k] for k in ("precision", "recall", "edges")}
     score["_objects"] = {"graph": res.graph, "memory": res.memory, "plan": plan, "truth": truth,
                          "trajectory": [p[:2] for p in body.poses],
                          "marks": [(*body.poses[i][:2], str(n), ok) for i, n, ok in ends]}
@@ -172,6 +175,8 @@ def _print_event(e) -> None:
     elif e.kind == "dropped":
         u, b, v = e.triplet
         print(f"  {e.index:4d} dropped {b} {u} -> {v} (a plan failed over it; to be tried again)", flush=True)
+    elif e.kind == "cut":
+        print(f"  {e.index:4d} cut out {e.place}: no io from it entered an office (its cf in and out joined)", flush=True)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -34,6 +34,9 @@ How it recognises places (all from images):
 * the start office's picture: right after leaving the start office the first time, the robot goes on
   a metre, turns round and follows the corridor back until a picture passes on the door's side; that
   one, written first, names the start office (``_meet_start_picture``; 11 of the 12 val buildings).
+* a door point without an office: a hall's picture that passes at the side on the way into the hall
+  makes a door point as an office's does; when every io from one has been tried and none entered an
+  office, it is cut out of the finished graph and its cf in and out joined (``_cut_doorless``).
 
 Names: offices ``office-L3`` (by the picture beside their door), door points ``door-L3-left``
 (the door of ``office-L3`` on the robot's left), hall mouths and junction arrivals by their picture
@@ -132,6 +135,14 @@ FAR_LOOK_RAD = (0.0, -0.1, 0.1)     # views on the spot for naming it (whole 0.1
 # it changed precision 77.5 -> 76.6%, recall 60.1 -> 61.0%, activations 136 -> 147: off.
 DOUBT_EDGES = False
 REDO_TRIES = 1
+# Door points without an office (Explorer._cut_doorless).  A hall's picture that passes at the side as
+# the robot enters the hall makes a door point as an office door's picture does, but io from it ends in
+# the hall, not in an office; the cf into it and the cf out of it are then both wrong edges (the one
+# from the corridor should end at the hall mouth).  At the end, a door point from which every io was
+# tried and none entered an office is cut out and its cf in and cf out joined.  It runs on the finished
+# graph, so the robot's path is the same with it or without: on val 500000-500007 precision 70.8 ->
+# 72.8%, recall 61.9 -> 62.2% (benchmarks/explore_buildings.py prints both as "before_cut").
+CUT_DOORLESS = True
 
 
 # ------------------------------------------------------------------------------------------ perception
@@ -308,7 +319,8 @@ class ExploreEvent:
     "wrote" (a new picture ``place`` written from views taken at the robot's steps ``frames``),
     "navigate" (a plan run with the executor), "lost" / "relocalised", "surveyed" (a new hall mouth's
     exits, ``detail``), "start picture" (``place``: where looking for the start office's picture
-    ended; ``ok``: it was found), "dropped" (``triplet``: an edge a plan failed over, to be tried again)."""
+    ended; ``ok``: it was found), "dropped" (``triplet``: an edge a plan failed over, to be tried again), "cut" (``place``: a door
+    point without an office, cut out at the end)."""
     kind: str
     index: int
     behavior: str = ""
@@ -331,6 +343,8 @@ class ExploreResult:
     failed: list[str]               # pairs tried TRIES times without a recorded result
     conflicts: list[str]
     stopped_by: str                 # "done", "activation budget", "step budget", "lost", "stopped"
+    cut: list[str] = field(default_factory=list)    # door points without an office, cut out (CUT_DOORLESS)
+    uncut: nx.DiGraph | None = None                 # the graph before that cut (benchmarks score both)
 
 
 # ------------------------------------------------------------------------------------------ explorer
@@ -362,6 +376,7 @@ class Explorer:
         self.confirmed: Counter = Counter()  # (u, behavior, v) -> plans that ran over it and succeeded
         self.doubts: Counter = Counter()     # ... -> plans that failed in the activation that ran it
         self.redone: Counter = Counter()     # (place, behavior) -> times its edge was dropped (_doubt)
+        self.io_failed: Counter = Counter()  # (place, io) -> activations of it that entered no office
 
     # ---------------------------------------------------------------- budget
     def _spent(self) -> str | None:
@@ -675,7 +690,9 @@ class Explorer:
             keys = [o for o, s in self.rec.graph.nodes[here].get("doors", {}).items() if s == side] or [START]
             if self._execute(here, behavior, "?office", "office") and self._in_office():
                 result = self.rec.add(here, behavior, self._office(keys[0]))
-            elif RELABEL_JUNCTIONS and self.tries[(here, behavior)] >= TRIES:
+            else:
+                self.io_failed[(here, behavior)] += 1
+            if result is None and RELABEL_JUNCTIONS and self.tries[(here, behavior)] >= TRIES:
                 self._not_a_door(here, keys[0], side)
         elif behavior == "cf":
             end = self._open_cf(self._marks(here))
@@ -894,6 +911,31 @@ class Explorer:
                 self._turn_round()
         return None
 
+    def _cut_doorless(self) -> list[str]:
+        """Cut out the door points from which every io was tried and none entered an office (see
+        CUT_DOORLESS); each cf into one and each cf out of it become one cf.  Returns their names."""
+        g, failed = self.rec.graph, Counter()
+        for (node, b), n in self.io_failed.items():
+            failed[(self.rec.resolve(node), b)] += n
+        cut = []
+        for node, a in list(g.nodes(data=True)):
+            if a.get("kind") != "point" or not a.get("doors"):
+                continue
+            out = list(g.out_edges(node, data="behavior"))
+            ios = {"iol" if side == "left" else "ior" for side in a["doors"].values()}
+            if any(b in ("iol", "ior") for _, _, b in out) or not all(failed[(node, b)] for b in ios):
+                continue
+            before = [u for u, _, b in g.in_edges(node, data="behavior") if b == "cf"]
+            after = [v for _, v, b in out if b == "cf"]
+            g.remove_node(node)
+            cut.append(node)
+            for u in before:
+                for v in after:
+                    if u != v and not g.has_edge(u, v):
+                        g.add_edge(u, v, behavior="cf")
+            self.on_event(ExploreEvent("cut", self.activations, place=node))
+        return cut
+
     # ---------------------------------------------------------------- the whole exploration
     def run(self) -> ExploreResult:
         here = self._office(START)
@@ -931,7 +973,9 @@ class Explorer:
                     stopped = "lost"
                     break
             here = at
+        uncut = self.rec.graph.copy()
+        cut = self._cut_doorless() if CUT_DOORLESS else []
         untried = [f"{n} {b}" for n, b in self._todo()]
-        failed = sorted(f"{n} {b}" for n, b in self.impossible)
+        failed = sorted(f"{n} {b}" for n, b in self.impossible if n not in cut)
         return ExploreResult(self.rec.graph, self.memory, self.activations, self.steps, untried, failed,
-                             list(self.rec.conflicts), stopped)
+                             list(self.rec.conflicts), stopped, cut, uncut)

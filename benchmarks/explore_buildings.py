@@ -8,6 +8,8 @@ recall against the ground truth, activations, simulated control steps and wall t
 ``--missions K``: K missions between random offices (same start poses for both) run with the vision
 executor on the learned graph + the memory exploration wrote, and on the ground-truth graph + a
 guided-tour memory; success is the true place at the end (the office the robot really stands in).
+The summary's ``before_cut`` scores the same explorations before door points without an office were
+cut out of the graphs (``agent.explore.CUT_DOORLESS``; the robot's path does not depend on it).
 One core (torch threads 1); this takes minutes per building.
 """
 from __future__ import annotations
@@ -17,6 +19,7 @@ import json
 import statistics
 import sys
 import time
+from collections import Counter
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
@@ -85,7 +88,7 @@ def main(argv=None) -> int:
         row = {k: s[k] for k in ("seed", "precision", "recall", "activations", "steps", "seconds", "stopped_by")}
         row.update(edges=s["edges"], untried=len(s["untried"]), failed=len(s["failed"]),
                    missing_places=len(s["missing_places"]), spurious_places=len(s["spurious_places"]),
-                   per_behavior=s["per_behavior"])
+                   per_behavior=s["per_behavior"], cut=s.get("cut", []), before_cut=s.get("before_cut"))
         if args.missions:
             row["missions"] = _missions(s, args.missions, seed)
         rows.append(row)
@@ -106,6 +109,22 @@ def main(argv=None) -> int:
         "mean_seconds": round(statistics.mean(r["seconds"] for r in rows), 1),
         "seconds": round(time.perf_counter() - t0, 1),
     }
+    per: dict[str, list[int]] = {}                     # behavior -> [learned, correct, truth, covered]
+    for r in rows:
+        for b, v in r["per_behavior"].items():
+            acc = per.setdefault(b, [0, 0, 0, 0])
+            acc[0] += v["learned"]; acc[1] += v["correct"]; acc[2] += v["truth"]
+            acc[3] += round((v["recall"] or 0) * v["truth"])
+    summary["per_behavior"] = {b: {"precision": round(c / n, 3) if n else None, "recall": round(k / t, 3) if t else None}
+                               for b, (n, c, t, k) in sorted(per.items())}
+    summary["stopped_by"] = dict(Counter(r["stopped_by"] for r in rows))
+    if all(r["before_cut"] for r in rows):          # the same exploration without cutting door points out
+        b_learned = sum(r["before_cut"]["edges"]["learned"] for r in rows)
+        b_correct = sum(r["before_cut"]["edges"]["correct"] for r in rows)
+        b_covered = sum(round((r["before_cut"]["recall"] or 0) * r["edges"]["truth"]) for r in rows)
+        summary["before_cut"] = {"precision": round(b_correct / b_learned, 4) if b_learned else None,
+                                 "recall": round(b_covered / true, 4) if true else None,
+                                 "doors_cut": sum(len(r["cut"]) for r in rows)}
     if args.missions:
         summary["missions_learned"] = sum(r["missions"]["learned"] for r in rows)
         summary["missions_truth"] = sum(r["missions"]["truth"] for r in rows)

@@ -408,6 +408,28 @@ def test_an_edge_a_plan_failed_over_is_dropped_and_tried_again():
     assert g.has_edge("door-L1-left", "door-L2-left") and len(events) == REDO_TRIES
 
 
+def test_a_door_point_without_an_office_is_cut_out_and_its_cf_joined():
+    """A hall's picture passing at the side makes a door point whose io ends in the hall: once every io
+    from it has been tried and none entered an office, the cf into it and the cf out of it become one.
+    A door whose io was never tried, or entered an office, stays."""
+    events = []
+    ex = Explorer(_NoBody(), on_event=events.append)
+    rec = ex.rec
+    a, fake, hall = rec.door({"L1": "left"}), rec.door({"L2": "right"}), rec.place("L3", "hall", landmark="L3")
+    untried = rec.door({"L4": "left"})
+    rec.add(a, "cf", fake)
+    rec.add(fake, "cf", hall)
+    rec.add(hall, "chs", untried)
+    ex.io_failed[(fake, "ior")] = 1
+    ex.io_failed[(a, "iol")] = 1                          # failed once, then entered
+    rec.add(a, "iol", ex._office("L1"))
+    assert ex._cut_doorless() == [fake]
+    g = rec.graph
+    assert fake not in g and g.edges[a, hall]["behavior"] == "cf"
+    assert a in g and untried in g and g.has_edge(hall, untried)
+    assert [(e.kind, e.place) for e in events] == [("cut", fake)]
+
+
 def test_the_belief_benchmark_sorts_recorded_edges_by_cause():
     """benchmarks/explore_beliefs.py: a wrong triplet is blamed on the start belief, the end's name
     or the motion, from the true places at its start and end."""
