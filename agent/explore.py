@@ -138,10 +138,12 @@ REDO_TRIES = 1
 # Door points without an office (Explorer._cut_doorless).  A hall's picture that passes at the side as
 # the robot enters the hall makes a door point as an office door's picture does, but io from it ends in
 # the hall, not in an office; the cf into it and the cf out of it are then both wrong edges (the one
-# from the corridor should end at the hall mouth).  At the end, a door point from which every io was
-# tried and none entered an office is cut out and its cf in and cf out joined.  It runs on the finished
-# graph, so the robot's path is the same with it or without: on val 500000-500007 precision 70.8 ->
-# 72.8%, recall 61.9 -> 62.2% (benchmarks/explore_buildings.py prints both as "before_cut").
+# from the corridor should end at the hall mouth).  At the end, a door point that only cf led to and
+# from, from which every io was tried and none entered an office, is cut out and its cf in and cf out
+# joined (one an office was left to is a door).  It runs on the finished graph, so the robot's path is
+# the same with it or without: on val 500000-500007 precision 70.8 -> 72.1%, recall 61.9 -> 62.4%
+# (benchmarks/explore_buildings.py prints both, "before_cut").  Cutting door points that oo led to as
+# well gave 72.8% / 62.2% there but took the way out of an office that exploration had found.
 CUT_DOORLESS = True
 
 
@@ -912,8 +914,9 @@ class Explorer:
         return None
 
     def _cut_doorless(self) -> list[str]:
-        """Cut out the door points from which every io was tried and none entered an office (see
-        CUT_DOORLESS); each cf into one and each cf out of it become one cf.  Returns their names."""
+        """Cut out the door points that only cf led to and from, from which every io was tried and none
+        entered an office (see CUT_DOORLESS); each cf into one and each cf out of it become one cf.
+        Returns their names."""
         g, failed = self.rec.graph, Counter()
         for (node, b), n in self.io_failed.items():
             failed[(self.rec.resolve(node), b)] += n
@@ -923,8 +926,10 @@ class Explorer:
                 continue
             out = list(g.out_edges(node, data="behavior"))
             ios = {"iol" if side == "left" else "ior" for side in a["doors"].values()}
-            if any(b in ("iol", "ior") for _, _, b in out) or not all(failed[(node, b)] for b in ios):
+            if not all(failed[(node, b)] for b in ios):
                 continue
+            if any(b != "cf" for _, _, b in list(g.in_edges(node, data="behavior")) + out):
+                continue                          # entered from, or reached by leaving an office: a door
             before = [u for u, _, b in g.in_edges(node, data="behavior") if b == "cf"]
             after = [v for _, v, b in out if b == "cf"]
             g.remove_node(node)

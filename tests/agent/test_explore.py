@@ -411,7 +411,8 @@ def test_an_edge_a_plan_failed_over_is_dropped_and_tried_again():
 def test_a_door_point_without_an_office_is_cut_out_and_its_cf_joined():
     """A hall's picture passing at the side makes a door point whose io ends in the hall: once every io
     from it has been tried and none entered an office, the cf into it and the cf out of it become one.
-    A door whose io was never tried, or entered an office, stays."""
+    A door whose io was never tried, or entered an office, or that the robot reached leaving an office,
+    stays."""
     events = []
     ex = Explorer(_NoBody(), on_event=events.append)
     rec = ex.rec
@@ -423,10 +424,14 @@ def test_a_door_point_without_an_office_is_cut_out_and_its_cf_joined():
     ex.io_failed[(fake, "ior")] = 1
     ex.io_failed[(a, "iol")] = 1                          # failed once, then entered
     rec.add(a, "iol", ex._office("L1"))
+    left = rec.door({"L5": "right"})                      # the robot left office-L5 to it: a door
+    rec.add(ex._office("L5"), "oor", left)
+    rec.add(left, "cf", a)
+    ex.io_failed[(left, "ior")] = 2
     assert ex._cut_doorless() == [fake]
     g = rec.graph
     assert fake not in g and g.edges[a, hall]["behavior"] == "cf"
-    assert a in g and untried in g and g.has_edge(hall, untried)
+    assert a in g and untried in g and left in g and g.has_edge(hall, untried)
     assert [(e.kind, e.place) for e in events] == [("cut", fake)]
 
 
