@@ -13,7 +13,7 @@ from pathlib import Path
 import networkx as nx
 from PIL import Image
 
-from agent.errors import BehavenavError
+from sim.png import save_png
 from sim.floorplan import FloorPlan
 from sim.map_png import auto_scale, render_map
 
@@ -62,11 +62,4 @@ def render_graph_diff(plan: FloorPlan, truth: nx.DiGraph, score: dict,
 def save_graph_diff_png(plan: FloorPlan, truth: nx.DiGraph, score: dict, path: str | Path,
                         scale_px_per_m: float | None = None) -> Path:
     """Write :func:`render_graph_diff` as PNG at ``path``; returns the path."""
-    path = Path(path)
-    img = render_graph_diff(plan, truth, score, scale_px_per_m)
-    try:
-        img.save(path, format="PNG")
-    except (OSError, ValueError) as exc:
-        raise BehavenavError(f"cannot write graph difference picture {path}: "
-                             f"{getattr(exc, 'strerror', None) or exc}") from None
-    return path
+    return save_png(render_graph_diff(plan, truth, score, scale_px_per_m), path, "graph difference picture")

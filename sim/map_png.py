@@ -18,6 +18,7 @@ import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 from agent.errors import BehavenavError
+from sim.png import save_png
 from agent.vocabulary import BEHAVIORS, DESCRIPTIONS
 from sim.floorplan import CELL, FloorPlan
 
@@ -133,14 +134,9 @@ def save_map_png(plan: FloorPlan, path: str | Path, graph=None,
     metre (default: :func:`auto_scale`); ``marks``: (x, y, label, ok) points labelled on the path (e.g.
     where each behavior activation ended; not ok ones in red).
     """
-    path = Path(path)
     img = render_map(plan, graph=graph, trajectory=trajectory, scale_px_per_m=scale_px_per_m, title=title,
                      marks=marks)
-    try:
-        img.save(path, format="PNG", optimize=False)
-    except (OSError, ValueError) as exc:
-        raise BehavenavError(f"cannot write map picture {path}: {getattr(exc, 'strerror', None) or exc}") from None
-    return path
+    return save_png(img, path, "map picture")
 
 
 def render_map(plan: FloorPlan, graph=None, trajectory: Sequence[tuple[float, float]] | None = None,

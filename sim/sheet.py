@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from agent.errors import BehavenavError
+from sim.png import save_png
 
 SCALE = 2           # frames are drawn this many times their size (160x120 is small on a screen)
 
@@ -38,10 +39,4 @@ def save_sheet(tiles: list, path: str | Path, columns: int) -> Path:
     sheet = Image.new("RGB", (cols * (tw + 4) + 4, -(-len(tiles) // cols) * (th + 4) + 4), (200, 200, 200))
     for k, t in enumerate(tiles):
         sheet.paste(t, (4 + (k % cols) * (tw + 4), 4 + (k // cols) * (th + 4)))
-    path = Path(path)
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        sheet.save(path, format="PNG")
-    except OSError as exc:
-        raise BehavenavError(f"cannot write {path}: {exc.strerror or exc}") from None
-    return path
+    return save_png(sheet, path)

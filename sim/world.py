@@ -28,6 +28,7 @@ import numpy as np
 from sim._pybullet import p
 
 from agent.errors import BehavenavError
+from sim.png import save_png
 from sim.floorplan import CELL, LANDMARK_POOL, N_WALL_TEXTURES, WALL_HEIGHT, WALL_THICKNESS, FloorPlan
 from sim import kinematics
 from sim.landmark_designs import design_image
@@ -383,9 +384,4 @@ def save_view_png(world: World, path: str | Path, scale: int = 1) -> Path:
     img = Image.fromarray(world.camera())
     if scale > 1:
         img = img.resize((img.width * scale, img.height * scale), Image.NEAREST)
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        img.save(path, format="PNG")
-    except OSError as exc:
-        raise BehavenavError(f"cannot write {path}: {exc.strerror or exc}") from None
-    return path
+    return save_png(img, path)

@@ -239,6 +239,8 @@ def test_bad_scale_and_unwritable_picture(tmp_path):
         render_map(plan, scale_px_per_m=-1)
     with pytest.raises(BehavenavError):
         render_map(plan, scale_px_per_m=10_000)
+    (tmp_path / "afile").write_text("")                 # a folder that is a file: cannot be made
     with pytest.raises(BehavenavError) as err:
-        save_map_png(plan, tmp_path / "nope" / "m.png")
+        save_map_png(plan, tmp_path / "afile" / "m.png")
     assert "m.png" in str(err.value)
+    assert save_map_png(plan, tmp_path / "new" / "m.png").is_file()     # a missing folder is made
