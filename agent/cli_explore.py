@@ -176,7 +176,8 @@ def _print_event(e) -> None:
         u, b, v = e.triplet
         print(f"  {e.index:4d} dropped {b} {u} -> {v} (a plan failed over it; to be tried again)", flush=True)
     elif e.kind == "cut":
-        print(f"  {e.index:4d} cut out {e.place}: no io from it entered an office (its cf in and out joined)", flush=True)
+        print(f"  {e.index:4d} cut out {e.place}: no io from it entered an office (its cf in and out joined)",
+              flush=True)
 
 
 def run(args: argparse.Namespace) -> int:

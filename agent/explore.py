@@ -321,8 +321,8 @@ class ExploreEvent:
     "wrote" (a new picture ``place`` written from views taken at the robot's steps ``frames``),
     "navigate" (a plan run with the executor), "lost" / "relocalised", "surveyed" (a new hall mouth's
     exits, ``detail``), "start picture" (``place``: where looking for the start office's picture
-    ended; ``ok``: it was found), "dropped" (``triplet``: an edge a plan failed over, to be tried again), "cut" (``place``: a door
-    point without an office, cut out at the end)."""
+    ended; ``ok``: it was found), "dropped" (``triplet``: an edge a plan failed over, to be tried
+    again), "cut" (``place``: a door point without an office, cut out at the end)."""
     kind: str
     index: int
     behavior: str = ""

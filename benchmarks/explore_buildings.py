@@ -115,7 +115,8 @@ def main(argv=None) -> int:
             acc = per.setdefault(b, [0, 0, 0, 0])
             acc[0] += v["learned"]; acc[1] += v["correct"]; acc[2] += v["truth"]
             acc[3] += round((v["recall"] or 0) * v["truth"])
-    summary["per_behavior"] = {b: {"precision": round(c / n, 3) if n else None, "recall": round(k / t, 3) if t else None}
+    summary["per_behavior"] = {b: {"precision": round(c / n, 3) if n else None,
+                                   "recall": round(k / t, 3) if t else None}
                                for b, (n, c, t, k) in sorted(per.items())}
     summary["stopped_by"] = dict(Counter(r["stopped_by"] for r in rows))
     if all(r["before_cut"] for r in rows):          # the same exploration without cutting door points out
