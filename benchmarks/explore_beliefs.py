@@ -18,8 +18,10 @@ scorer's node match, and the explorer's final names for merged places):
 Also how often relocalisations and plans the executor called successful put the robot where it
 believed.  Val 500000-500002 (session 13): of 179 recorded activations 120 right, 34 from a wrong
 start belief, 16 with the end misnamed, 6 with the motion wrong, 3 unmatched; relocalisations put the
-robot where it believed 26 times of 49, plans the executor called successful 18 of 26.  One core;
-minutes per building.
+robot where it believed 26 times of 49, plans the executor called successful 18 of 26.  Session 15
+(500000-500003): of 264, 174 right, 56 from a wrong start belief, 26 with the end misnamed, 4 motion
+wrong, 4 unmatched; relocalisations that ended at a door right 29 times of 46, in a hall 3 of 17.
+One core; minutes per building.
 """
 from __future__ import annotations
 
@@ -109,7 +111,8 @@ def main(argv=None) -> int:
             if e.kind in ("navigate", "relocalised"):
                 if e.place is not None:
                     ok = match.get(ex.rec.resolve(e.place)) == now
-                    where[(e.kind if e.kind == "relocalised" else "plan called successful", ok)] += 1
+                    kind = f"relocalised ({e.detail})" if e.kind == "relocalised" else "plan called successful"
+                    where[(kind, ok)] += 1
                 before = now
             elif e.kind == "activation":
                 u, b, v = e.triplet
@@ -130,7 +133,7 @@ def main(argv=None) -> int:
     for cause, n in causes.most_common():
         per = ", ".join(f"{b} {c[cause]}" for b, c in sorted(by_behavior.items()) if c[cause])
         print(f"  {n:4d} {cause:32s} ({per})")
-    for kind in ("relocalised", "plan called successful"):
+    for kind in sorted({k for k, _ in where}):
         right, wrong = where[(kind, True)], where[(kind, False)]
         if right + wrong:
             print(f"{kind}: at the place believed {right} of {right + wrong}")
