@@ -63,6 +63,15 @@ def _missions(score: dict, k: int, seed: int) -> dict:
     return out
 
 
+def _pooled(scores: list[dict]) -> tuple[float | None, float | None]:
+    """Edge precision and recall over several buildings' scores (each with ``edges`` and ``recall``)."""
+    learned = sum(r["edges"]["learned"] for r in scores)
+    correct = sum(r["edges"]["correct"] for r in scores)
+    true = sum(r["edges"]["truth"] for r in scores)
+    covered = sum(round((r["recall"] or 0) * r["edges"]["truth"]) for r in scores)
+    return (round(correct / learned, 4) if learned else None), (round(covered / true, 4) if true else None)
+
+
 def main(argv=None) -> int:
     import torch
     from tqdm import tqdm
@@ -96,14 +105,10 @@ def main(argv=None) -> int:
               f"activations, {row['steps']} steps, {row['seconds']} s, stopped: {row['stopped_by']}"
               + (f", missions learned {row['missions']['learned']}/{args.missions} truth "
                  f"{row['missions']['truth']}/{args.missions}" if args.missions else ""), flush=True)
-    learned = sum(r["edges"]["learned"] for r in rows)
-    correct = sum(r["edges"]["correct"] for r in rows)
-    true = sum(r["edges"]["truth"] for r in rows)
-    covered = sum(round((r["recall"] or 0) * r["edges"]["truth"]) for r in rows)
+    precision, recall = _pooled(rows)
     summary = {
         "buildings": len(rows), "split": args.split, "offices": args.offices,
-        "precision": round(correct / learned, 4) if learned else None,
-        "recall": round(covered / true, 4) if true else None,
+        "precision": precision, "recall": recall,
         "mean_activations": round(statistics.mean(r["activations"] for r in rows), 1),
         "mean_steps": round(statistics.mean(r["steps"] for r in rows), 1),
         "mean_seconds": round(statistics.mean(r["seconds"] for r in rows), 1),
@@ -120,11 +125,8 @@ def main(argv=None) -> int:
                                for b, (n, c, t, k) in sorted(per.items())}
     summary["stopped_by"] = dict(Counter(r["stopped_by"] for r in rows))
     if all(r["before_cut"] for r in rows):          # the same exploration without cutting door points out
-        b_learned = sum(r["before_cut"]["edges"]["learned"] for r in rows)
-        b_correct = sum(r["before_cut"]["edges"]["correct"] for r in rows)
-        b_covered = sum(round((r["before_cut"]["recall"] or 0) * r["edges"]["truth"]) for r in rows)
-        summary["before_cut"] = {"precision": round(b_correct / b_learned, 4) if b_learned else None,
-                                 "recall": round(b_covered / true, 4) if true else None,
+        precision, recall = _pooled([r["before_cut"] for r in rows])
+        summary["before_cut"] = {"precision": precision, "recall": recall,
                                  "doors_cut": sum(len(r["cut"]) for r in rows)}
     if args.missions:
         summary["missions_learned"] = sum(r["missions"]["learned"] for r in rows)
