@@ -150,7 +150,7 @@ def explore_building(seed: int, offices: int = DEFAULT_OFFICES, start: str = "O1
                  failed=res.failed, conflicts=res.conflicts, landmarks_written=len(res.memory),
                  landmark_places=table, cut=res.cut)
     if res.uncut is not None:
-        before = score_graph(res.uncut, truth, table)
+        before = score_graph(res.uncut, truth, table) if res.cut else score     # nothing cut: the same graph
         score["before_cut"] = {k: before[k] for k in ("precision", "recall", "edges")}
     score["_objects"] = {"graph": res.graph, "memory": res.memory, "plan": plan, "truth": truth,
                          "trajectory": [p[:2] for p in body.poses],
