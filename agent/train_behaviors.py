@@ -3,7 +3,8 @@
     behavenav train --model oo --data /tmp/bn-data/nav --out /tmp/bn-train [--epochs E] [--seed S]
 
 ``--data`` is a ``behavenav datagen`` dataset folder, or a folder whose sub-folders are such datasets
-(e.g. one per family); every shard of the family's behaviors found there is used.
+(e.g. one per family); every shard of the family's behaviors found there is used, and for ``oio`` those
+of ``oo`` too (``ALSO_TRAIN_ON``: they train the net's left and right branches and its shared layers).
 
 * **Validation on held-out buildings**: every ``VAL_EVERY``-th building (by seed, of those the family's
   shards were recorded in) is kept out of training; the validation loss picks the epoch whose weights
@@ -56,6 +57,13 @@ CONFIG: dict[str, dict[str, int]] = {
     "cc": {"frames": 1, "stride": 1, "epochs": 12, "omega_bins": 0},
     "oio": {"frames": 4, "stride": 3, "epochs": 12, "omega_bins": 15},
 }
+#: families whose frames also train another family's net, on their own subgoal branches: oio learns from
+#: oo's frames too.  Both leave an office from any pose, and oo's left/right branches share the
+#: convolutions and the fully connected layer with oio's straight one, so about three times oio's frames
+#: teach the shared layers to leave an office (validation, oio training seeds 0, 1, 2 on the same oio
+#: data: 586, 580, 587 of 600 trials with oo's frames, 567, 540, 569 without; see the README).  Only
+#: oio's frames train oio's branch; the epoch kept is the one with the least validation loss on all frames.
+ALSO_TRAIN_ON: dict[str, tuple[str, ...]] = {"oio": ("oo",)}
 OMEGA_CE = 0.1      # weight of the omega cross-entropy next to the vx/vy MSE
 WIDTH = 16          # first conv's channels (see agent.models.NavNet); inference ~1 ms on one core
 BATCH = 256
@@ -84,19 +92,27 @@ def datasets(data: str | Path) -> list[Path]:
     return found
 
 
+def training_behaviors(family: str) -> list[str]:
+    """The behaviors whose frames train ``family``'s net: its own, then those of ALSO_TRAIN_ON."""
+    return behaviors_of(family) + [b for f in ALSO_TRAIN_ON.get(family, ()) for b in behaviors_of(f)]
+
+
 def load_family(data: str | Path, family: str, frames: int, stride: int,
-                max_shards: int | None = None) -> dict[str, np.ndarray]:
-    """All frames of ``family`` under ``data``: pooled images ``x`` (N, 60, 80) uint16 (2x2 sums),
-    ``cmd``, ``subgoal``, ``building``, ``kind``, ``episode``, ``step``, ``dagger`` (from a
-    :func:`dagger` dataset) and ``stack`` (N, frames): row indices into ``x`` of each frame's stack
-    (itself first)."""
+                max_shards: int | None = None, also: bool = False) -> dict[str, np.ndarray]:
+    """All frames of ``family`` under ``data`` (with ``also``, of :func:`training_behaviors`): pooled
+    images ``x`` (N, 60, 80) uint16 (2x2 sums), ``cmd``, ``subgoal``, ``building``, ``kind``,
+    ``episode``, ``step``, ``dagger`` (from a :func:`dagger` dataset), ``own`` (a frame of ``family``
+    itself) and ``stack`` (N, frames): row indices into ``x`` of each frame's stack (itself first)."""
     from agent.models import pool_sum_u16
-    from sim.dataset import load_shard, shard_paths
+    from sim.dataset import load_shard, read_manifest
+    own_behaviors = set(behaviors_of(family))
+    want = set(training_behaviors(family) if also else own_behaviors)
     parts, base = [], 0
     for folder in datasets(data):
         is_dagger = json.loads((folder / "manifest.json").read_text()).get("kind") == "dagger"
-        paths = shard_paths(folder, behaviors_of(family))
-        for path in paths[:max_shards] if max_shards else paths:
+        shards = [s for s in read_manifest(folder)["shards"] if s["behavior"] in want]
+        for shard in shards[:max_shards] if max_shards else shards:
+            path = folder / shard["file"]
             s = load_shard(path, FIELDS)
             n = len(s["kind"])
             if n == 0:
@@ -115,9 +131,10 @@ def load_family(data: str | Path, family: str, frames: int, stride: int,
             parts.append({"x": pool_sum_u16(s["gray"]), "cmd": s["cmd"].astype(np.float32),
                           "subgoal": s["subgoal"].astype(np.float32), "building": s["building"],
                           "kind": s["kind"], "episode": s["episode"] + 0, "step": s["step"],
-                          "stack": stack + base, "dagger": np.full(n, is_dagger)})
+                          "stack": stack + base, "dagger": np.full(n, is_dagger),
+                          "own": np.full(n, shard["behavior"] in own_behaviors)})
             base += n
-    if not parts:
+    if not any(p["own"][0] for p in parts):
         raise BehavenavError(f"no {family!r} frames ({' '.join(behaviors_of(family))}) in --data {data}")
     return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
 
@@ -248,7 +265,7 @@ def train(model: str, data: str | Path, out: str | Path, epochs: int | None = No
         _init_from(net, init)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    d = load_family(data, model, frames, stride, max_shards)
+    d = load_family(data, model, frames, stride, max_shards, also=True)
     tr_mask, va_mask = split_buildings(d["building"])
     tr, va = np.flatnonzero(tr_mask), np.flatnonzero(va_mask)
     # DAgger frames (states the learned policy visits) are few: each is seen DAGGER_REPEAT times an epoch
@@ -303,6 +320,8 @@ def train(model: str, data: str | Path, out: str | Path, epochs: int | None = No
         "command": "behavenav " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if Path(sys.argv[0]).name == "behavenav"
         else " ".join(shlex.quote(a) for a in sys.argv),
         "family": model, "behaviors": behaviors_of(model), "data": [str(p) for p in datasets(data)],
+        "also_trained_on": [f for f in ALSO_TRAIN_ON.get(model, ())],
+        "own_train_frames": int(d["own"][tr].sum()), "own_val_frames": int(d["own"][va].sum()),
         "seed": seed, "epochs": epochs, "mirror_augmentation": flip, "best_epoch": best_epoch + 1, "batch": batch, "lr": lr,
         "optimizer": "Adam, cosine decay", "omega_bins": omega_bins, "init": None if init is None else str(init),
         "loss": "MSE of (vx/MAX_VX, vy/MAX_VY, omega/MAX_OMEGA)" if not omega_bins else

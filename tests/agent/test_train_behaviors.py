@@ -191,3 +191,22 @@ def test_dagger_round_writes_a_dataset_that_training_reads(tmp_path):
     assert len(d["kind"]) == r["frames"] and (d["kind"] == 0).all()
     assert np.array_equal(d["step"], np.arange(len(d["step"])))        # one run, in order
     assert (np.abs(d["cmd"]) <= [1.0, 0.5, 1.5]).all()
+
+
+def test_oio_also_learns_from_oo_frames_but_needs_its_own(tmp_path):
+    from agent.train_behaviors import ALSO_TRAIN_ON, training_behaviors
+    assert ALSO_TRAIN_ON["oio"] == ("oo",) and training_behaviors("oio") == ["oio", "ool", "oor"]
+    cfg = DatagenConfig(behaviors=("ool", "oio"), episodes=1, seed=5, maps=1, offices=12, shard_episodes=1, rgb=False)
+    generate_dataset(cfg, tmp_path / "d", workers=1, progress=False)
+    own = load_family(tmp_path / "d", "oio", 1, 1)
+    mixed = load_family(tmp_path / "d", "oio", 1, 1, also=True)
+    assert own["own"].all() and len(mixed["own"]) > len(own["own"]) == int(mixed["own"].sum())
+    g = {tuple(v) for v in mixed["subgoal"][~mixed["own"]]}
+    assert g == {(1.0, 0.0, 0.0)}                       # ool frames: the "left" branch, not oio's "straight"
+    r = train("oio", tmp_path / "d", tmp_path / "w", 1, 0, width=4, batch=64, progress=False)
+    meta = load_weights(r["weights"], "oio")["meta"]
+    assert meta["also_trained_on"] == ["oo"] and 0 < meta["own_train_frames"] < meta["train_frames"]
+    only_oo = DatagenConfig(behaviors=("ool",), episodes=1, seed=5, maps=1, offices=8, shard_episodes=1, rgb=False)
+    generate_dataset(only_oo, tmp_path / "oo", workers=1, progress=False)
+    with pytest.raises(BehavenavError, match="no 'oio' frames"):
+        load_family(tmp_path / "oo", "oio", 1, 1, also=True)
