@@ -104,15 +104,13 @@ def load_family(data: str | Path, family: str, frames: int, stride: int,
     ``episode``, ``step``, ``dagger`` (from a :func:`dagger` dataset), ``own`` (a frame of ``family``
     itself) and ``stack`` (N, frames): row indices into ``x`` of each frame's stack (itself first)."""
     from agent.models import pool_sum_u16
-    from sim.dataset import load_shard, read_manifest
-    own_behaviors = set(behaviors_of(family))
-    want = set(training_behaviors(family) if also else own_behaviors)
+    from sim.dataset import load_shard, shard_paths
     parts, base = [], 0
     for folder in datasets(data):
         is_dagger = json.loads((folder / "manifest.json").read_text()).get("kind") == "dagger"
-        shards = [s for s in read_manifest(folder)["shards"] if s["behavior"] in want]
-        for shard in shards[:max_shards] if max_shards else shards:
-            path = folder / shard["file"]
+        paths = shard_paths(folder, training_behaviors(family) if also else behaviors_of(family))
+        own = set(shard_paths(folder, behaviors_of(family)))
+        for path in paths[:max_shards] if max_shards else paths:
             s = load_shard(path, FIELDS)
             n = len(s["kind"])
             if n == 0:
@@ -132,7 +130,7 @@ def load_family(data: str | Path, family: str, frames: int, stride: int,
                           "subgoal": s["subgoal"].astype(np.float32), "building": s["building"],
                           "kind": s["kind"], "episode": s["episode"] + 0, "step": s["step"],
                           "stack": stack + base, "dagger": np.full(n, is_dagger),
-                          "own": np.full(n, shard["behavior"] in own_behaviors)})
+                          "own": np.full(n, path in own)})
             base += n
     if not any(p["own"][0] for p in parts):
         raise BehavenavError(f"no {family!r} frames ({' '.join(behaviors_of(family))}) in --data {data}")
@@ -320,7 +318,7 @@ def train(model: str, data: str | Path, out: str | Path, epochs: int | None = No
         "command": "behavenav " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if Path(sys.argv[0]).name == "behavenav"
         else " ".join(shlex.quote(a) for a in sys.argv),
         "family": model, "behaviors": behaviors_of(model), "data": [str(p) for p in datasets(data)],
-        "also_trained_on": [f for f in ALSO_TRAIN_ON.get(model, ())],
+        "also_trained_on": list(ALSO_TRAIN_ON.get(model, ())),
         "own_train_frames": int(d["own"][tr].sum()), "own_val_frames": int(d["own"][va].sum()),
         "seed": seed, "epochs": epochs, "mirror_augmentation": flip, "best_epoch": best_epoch + 1, "batch": batch, "lr": lr,
         "optimizer": "Adam, cosine decay", "omega_bins": omega_bins, "init": None if init is None else str(init),
