@@ -657,6 +657,17 @@ class _LmpdBuilding:
         self.neg = np.nonzero(query & (self.total == 0))[0]
 
 
+def _rgb_stats(parts) -> tuple[np.ndarray, np.ndarray]:
+    """Per-channel mean and std of the pixels of a stream of (N, H, W, 3) uint8 arrays, accumulated in
+    float64 one array at a time: a float64 copy of ~50 frames of each of 250 buildings takes 6 GB."""
+    n, s, ss = 0, np.zeros(3), np.zeros(3)
+    for a in parts:
+        x = a.reshape(-1, 3).astype(np.float64)
+        n, s, ss = n + len(x), s + x.sum(0), ss + (x * x).sum(0)
+    mean = s / max(1, n)
+    return mean, np.sqrt(np.maximum(ss / max(1, n) - mean * mean, 0.0))
+
+
 def _lmpd_forward(net, images):
     import torch
     return net.regions(torch.from_numpy(images).permute(0, 3, 1, 2).float())
@@ -687,8 +698,7 @@ def train_lmpd(data, out, epochs: int | None, seed: int, arch: dict | None = Non
     if start is not None:
         load_state(net, start, Path(init))
     else:
-        sample = np.concatenate([b["rgb"][:: max(1, len(b["rgb"]) // 50)] for b in train_b]).reshape(-1, 3).astype(np.float64)
-        net.norm.set_stats(sample.mean(0), sample.std(0))
+        net.norm.set_stats(*_rgb_stats(b["rgb"][:: max(1, len(b["rgb"]) // 50)] for b in train_b))
     blds = [_LmpdBuilding(b, net.grid) for b in train_b]
     blds = [b for b in blds if len(b.tours) >= 2 and len(b.pos) > 0 and len(b.neg) > 0]
     if not blds:
