@@ -6,7 +6,8 @@ shows one, see :mod:`agent.train_perception`), and the views of :func:`render_bu
 rendered with ``--seed``:
 
 * **pd**: accuracy and confusion matrix (rows: true place type, columns: predicted) over the place
-  views, the same number in offices, corridors and halls (buildings without a hall give none);
+  views, the same number in offices, corridors and halls (buildings without a hall give none); and
+  accuracy by the distance to the wall straight ahead (WALL_AHEAD_BINS), per type and over all;
 * **lmpd**: a memory is written from the building's tour views (three per picture, key regions chosen
   by the network itself, no boxes) of four places in five (every fifth place, by name, is left
   unwritten), then every other view is asked.  Accuracy: views whose most visible picture has at least
@@ -38,6 +39,10 @@ from agent.vocabulary import PLACE_TYPES
 
 #: at most this many frames per failure sheet (the first ones, in building order)
 SHEET_MAX = 60
+#: pd's views binned by the distance to the wall straight ahead (m): its errors are near walls, where
+#: a corridor's end, an office's wall and a hall's corner look alike (session 17, val: 98 of 113 wrong
+#: views were wrong for a net of twice the width as well)
+WALL_AHEAD_BINS = (0.0, 2.0, 3.0, 4.5, float("inf"))
 SHEET_COLUMNS = 6
 
 
@@ -60,6 +65,7 @@ def evaluate(buildings: int = 10, seed: int = 0, pd_weights=None, lmpd_weights=N
     torch.set_num_threads(1)
     pd, lm = PlaceDetector(pd_weights), LandmarkDetector(lmpd_weights)
     conf = np.zeros((len(PLACE_TYPES), len(PLACE_TYPES)), int)
+    by_ahead = np.zeros((len(PLACE_TYPES), len(WALL_AHEAD_BINS) - 1, 2), int)    # type, bin, (correct, views)
     parts = []
     pd_tiles, lm_tiles = [], []
     for i in tqdm(range(buildings), desc="eval perception", unit="building", disable=not progress):
@@ -72,6 +78,9 @@ def evaluate(buildings: int = 10, seed: int = 0, pd_weights=None, lmpd_weights=N
             pred = pd.predict_batch(views["rgb"][m])
             true = views["place_type"][m].astype(int)
             conf += np.array(pd_confusion(pred, true))
+            ahead = _wall_ahead_bins(plan, views["pose"][m])
+            np.add.at(by_ahead, (true, ahead, 0), (pred == true).astype(int))
+            np.add.at(by_ahead, (true, ahead, 1), 1)
             if png_dir is not None:
                 pd_tiles += _pd_failure_tiles(plan, views, np.flatnonzero(m), pred, true, bseed)
         fails: list | None = [] if png_dir is not None else None
@@ -100,7 +109,7 @@ def evaluate(buildings: int = 10, seed: int = 0, pd_weights=None, lmpd_weights=N
     return {
         "pngs": pngs,
         "pd": {"accuracy": float(np.trace(conf) / max(1, n)), "confusion": conf.tolist(), "classes": list(PLACE_TYPES),
-               "images": n, "weights": str(pd.path)},
+               "images": n, "weights": str(pd.path), **_by_wall_ahead(by_ahead)},
         "lmpd": {"accuracy": sums["correct"] / max(1, sums["images"]),
                  "false_detection_rate": sums["false_detections"] / max(1, sums["negatives"]),
                  "false_detection_rate_hidden_pictures": sums["hidden_false"] / max(1, sums["hidden"]),
@@ -119,6 +128,33 @@ def evaluate(buildings: int = 10, seed: int = 0, pd_weights=None, lmpd_weights=N
         "buildings": buildings, "seed": seed, "offices": offices, "designs": "held out (design % 5 == 0)",
         "seconds": round(time.time() - t0, 1),
     }
+
+
+def _wall_ahead_bins(plan, poses: np.ndarray) -> np.ndarray:
+    """Index into WALL_AHEAD_BINS of each pose's distance to the wall straight ahead."""
+    from agent.train_perception import free_ahead
+    from sim.kinematics import wall_boxes
+    boxes = wall_boxes(plan)
+    d = np.array([free_ahead(boxes, *(float(v) for v in p)) for p in poses])
+    return np.digitize(d, WALL_AHEAD_BINS[1:-1])
+
+
+def _bin_names() -> list[str]:
+    lo, hi = WALL_AHEAD_BINS[:-1], WALL_AHEAD_BINS[1:]
+    return [f"{a:g}-{b:g} m" if np.isfinite(b) else f">={a:g} m" for a, b in zip(lo, hi)]
+
+
+def _by_wall_ahead(by: np.ndarray) -> dict:
+    """The report's pd accuracy by distance to the wall ahead: over all types, and per type."""
+    names = _bin_names()
+    acc = lambda c, t: float(c / t) if t else None      # noqa: E731
+    tot = by.sum(0)
+    return {"accuracy_by_wall_ahead": {k: acc(*tot[i]) for i, k in enumerate(names)},
+            "views_by_wall_ahead": {k: int(tot[i, 1]) for i, k in enumerate(names)},
+            "accuracy_by_type_and_wall_ahead": {c: {k: acc(*by[j, i]) for i, k in enumerate(names)}
+                                                for j, c in enumerate(PLACE_TYPES)},
+            "views_by_type_and_wall_ahead": {c: {k: int(by[j, i, 1]) for i, k in enumerate(names)}
+                                             for j, c in enumerate(PLACE_TYPES)}}
 
 
 def _pd_failure_tiles(plan, views: dict, rows: np.ndarray, pred: np.ndarray, true: np.ndarray, bseed: int) -> list:
@@ -156,6 +192,14 @@ def format_report(r: dict) -> str:
              "     " + " " * w + "".join(f"{c:>10}" for c in pd["classes"])]
     for c, row in zip(pd["classes"], pd["confusion"]):
         lines.append(f"     {c:<{w}}" + "".join(f"{v:>10}" for v in row))
+    names = list(pd["views_by_wall_ahead"])
+    lines += ["     by distance to the wall ahead (accuracy, views):",
+              "     " + " " * w + "".join(f"{k:>16}" for k in names)]
+    for c in [*pd["classes"], "all"]:
+        acc = pd["accuracy_by_wall_ahead"] if c == "all" else pd["accuracy_by_type_and_wall_ahead"][c]
+        views = pd["views_by_wall_ahead"] if c == "all" else pd["views_by_type_and_wall_ahead"][c]
+        cells = [f"{acc[k]:.3f} ({views[k]})" if views[k] else "- (0)" for k in names]
+        lines.append(f"     {c:<{w}}" + "".join(f"{v:>16}" for v in cells))
     lines += ["",
               f"lmpd accuracy {lm['accuracy']:.4f} on {lm['images']} views with a picture >= {lm['min_picture_pixels']} px "
               f"({lm['places_written']} places written)",

@@ -33,6 +33,14 @@ def test_eval_perception_writes_the_json_report(weights, tmp_path, capsys):
     assert len(conf) == 3 and all(len(row) == 3 for row in conf)
     assert sum(map(sum, conf)) == r["pd"]["images"] > 0
     assert r["pd"]["accuracy"] == pytest.approx(sum(conf[i][i] for i in range(3)) / r["pd"]["images"])
+    # the views binned by the wall ahead are the same views: per type they add up to the confusion's rows,
+    # and the bins' correct answers to its diagonal
+    per_type = r["pd"]["views_by_type_and_wall_ahead"]
+    assert [sum(per_type[c].values()) for c in r["pd"]["classes"]] == [sum(row) for row in conf]
+    assert sum(r["pd"]["views_by_wall_ahead"].values()) == r["pd"]["images"]
+    right = sum((r["pd"]["accuracy_by_wall_ahead"][k] or 0) * n for k, n in r["pd"]["views_by_wall_ahead"].items())
+    assert right == pytest.approx(sum(conf[i][i] for i in range(3)))
+    assert "by distance to the wall ahead" in table
     assert 0 <= r["lmpd"]["accuracy"] <= 1 and 0 <= r["lmpd"]["false_detection_rate"] <= 1
     assert r["lmpd"]["images"] > 0 and r["lmpd"]["negatives"] > 0 and r["seed"] == 4
     assert r["lmpd"]["passing_views"] > 0 and 0 <= r["lmpd"]["passing_accuracy"] <= 1
