@@ -92,7 +92,7 @@ def evaluate(buildings: int = 10, seed: int = 0, pd_weights=None, lmpd_weights=N
                                                   "hidden_false", "hidden", "places_written",
                                                   "unwritten_rejected", "unwritten", "passing_correct", "passing",
                                                   "sibling_correct", "sibling_images", "in_view_correct",
-                                                  "in_view_images")}
+                                                  "in_view_images", "edge_correct", "edge_images")}
     by_n: dict[str, list[int]] = {}
     for p in parts:
         for k, v in p["views_by_picture_pixels"].items():
@@ -120,6 +120,12 @@ def evaluate(buildings: int = 10, seed: int = 0, pd_weights=None, lmpd_weights=N
                  "sibling_accuracy": sums["sibling_correct"] / sums["sibling_images"] if sums["sibling_images"] else None,
                  "sibling_views": sums["sibling_images"],
                  "accuracy_any_picture_in_view": sums["in_view_correct"] / max(1, sums["in_view_images"]),
+                 "accuracy_picture_at_frame_edge": (sums["edge_correct"] / sums["edge_images"]
+                                                    if sums["edge_images"] else None),
+                 "views_picture_at_frame_edge": sums["edge_images"],
+                 "accuracy_picture_inside_frame": ((sums["correct"] - sums["edge_correct"])
+                                                   / (sums["images"] - sums["edge_images"])
+                                                   if sums["images"] > sums["edge_images"] else None),
                  "images": sums["images"], "negatives": sums["negatives"], "places_written": sums["places_written"],
                  "min_picture_pixels": MIN_LANDMARK_PX,
                  "accuracy_by_picture_pixels": {k: (c / t if t else None) for k, (c, t) in by_n.items()},
@@ -213,6 +219,11 @@ def format_report(r: dict) -> str:
                f"on {lm['passing_views']} views" if lm["passing_views"] else "     no passing views"),
               (f"     pictures that share both colours with another written one {lm['sibling_accuracy']:.4f} "
                f"on {lm['sibling_views']} views" if lm.get("sibling_views") else "     no pictures that share both colours"),
+              (f"     picture cut by the frame's edge {lm['accuracy_picture_at_frame_edge']:.4f} on "
+               f"{lm['views_picture_at_frame_edge']} views, inside the frame "
+               f"{lm['accuracy_picture_inside_frame']:.4f} on {lm['images'] - lm['views_picture_at_frame_edge']}"
+               if lm["views_picture_at_frame_edge"] and lm["accuracy_picture_inside_frame"] is not None
+               else f"     pictures cut by the frame's edge: {lm['views_picture_at_frame_edge']} views"),
               "     accuracy by picture size: " + ", ".join(
                   f"{k} {v:.3f} ({lm['views_by_picture_pixels'][k]})" if v is not None else f"{k} - (0)"
                   for k, v in lm["accuracy_by_picture_pixels"].items()),

@@ -812,6 +812,12 @@ def _colour_siblings(b: dict, written) -> list:
     return [p for p, c in colours.items() if count[c] > 1]
 
 
+def _at_frame_edge(boxes: np.ndarray) -> np.ndarray:
+    """Whether each (x0, y0, x1, y1) picture box touches the image border: the frame cuts the picture."""
+    boxes = np.asarray(boxes).reshape(-1, 4)
+    return (boxes[:, 0] <= 0) | (boxes[:, 1] <= 0) | (boxes[:, 2] >= IMAGE_WIDTH) | (boxes[:, 3] >= IMAGE_HEIGHT)
+
+
 def evaluate_lmpd_buildings(net_or_detector, buildings: list[dict], use_boxes: bool = False,
                             leave_out_every: int = 5, failures: list | None = None) -> dict:
     """Per building: write a memory from its tour views (key region picked by the objectness head, or
@@ -822,7 +828,8 @@ def evaluate_lmpd_buildings(net_or_detector, buildings: list[dict], use_boxes: b
     hidden); unwritten rejection rate: views of the unwritten places' pictures answered None; sibling
     accuracy: on views of written pictures that share both colours with another written one; accuracy
     with any picture in view: answered with a written place whose picture has >= MIN_LANDMARK_PX pixels
-    in the view, not only the most visible one (two pictures side by side are both right).  Passing
+    in the view, not only the most visible one (two pictures side by side are both right); accuracy with
+    the picture at the frame's edge (its box touches the border) and inside the frame, apart.  Passing
     views (kind 4, if the data has them) are counted apart, in ``passing_accuracy``: they are steeper
     than every other view, and are what the executor's cf needs.  ``failures``, when given, gets a
     (building index, view index, true place, answer or None) tuple per wrongly answered view of a written
@@ -832,7 +839,8 @@ def evaluate_lmpd_buildings(net_or_detector, buildings: list[dict], use_boxes: b
     buckets = ((MIN_LANDMARK_PX, 300), (300, 1000), (1000, 10 ** 9))
     c = {"correct": 0, "images": 0, "false_detections": 0, "negatives": 0, "hidden_false": 0, "hidden": 0,
          "places_written": 0, "unwritten_rejected": 0, "unwritten": 0, "passing_correct": 0, "passing": 0,
-         "sibling_correct": 0, "sibling_images": 0, "in_view_correct": 0, "in_view_images": 0}
+         "sibling_correct": 0, "sibling_images": 0, "in_view_correct": 0, "in_view_images": 0,
+         "edge_correct": 0, "edge_images": 0}
     by = {f"{lo}-{hi if hi < 10 ** 9 else 'max'}px": [0, 0] for lo, hi in buckets}
     for bi, b in enumerate(buildings):
         mem = LandmarkMemory(det)
@@ -872,6 +880,9 @@ def evaluate_lmpd_buildings(net_or_detector, buildings: list[dict], use_boxes: b
                 c["in_view_images"] += len(pos)
             c["correct"] += int(ok.sum())
             c["images"] += len(pos)
+            edge = _at_frame_edge(b["landmark_box"][pos])
+            c["edge_correct"] += int(ok[edge].sum())
+            c["edge_images"] += int(edge.sum())
             sib = np.isin(places[pos], _colour_siblings(b, mem.places))
             c["sibling_correct"] += int(ok[sib].sum())
             c["sibling_images"] += int(sib.sum())
@@ -894,6 +905,9 @@ def evaluate_lmpd_buildings(net_or_detector, buildings: list[dict], use_boxes: b
             "passing_accuracy": c["passing_correct"] / c["passing"] if c["passing"] else None,
             "sibling_accuracy": c["sibling_correct"] / c["sibling_images"] if c["sibling_images"] else None,
             "accuracy_any_picture_in_view": c["in_view_correct"] / c["in_view_images"] if c["in_view_images"] else None,
+            "accuracy_picture_at_frame_edge": c["edge_correct"] / c["edge_images"] if c["edge_images"] else None,
+            "accuracy_picture_inside_frame": ((c["correct"] - c["edge_correct"]) / (c["images"] - c["edge_images"])
+                                              if c["images"] > c["edge_images"] else None),
             "accuracy_by_picture_pixels": {k: (v[0] / v[1] if v[1] else None) for k, v in by.items()},
             "views_by_picture_pixels": {k: v[1] for k, v in by.items()},
             "correct_by_picture_pixels": {k: v[0] for k, v in by.items()}, **c}

@@ -48,6 +48,13 @@ def test_eval_perception_writes_the_json_report(weights, tmp_path, capsys):
     # a view answered with its most visible picture has that picture in view: the looser figure is >=
     assert r["lmpd"]["accuracy"] <= r["lmpd"]["accuracy_any_picture_in_view"] <= 1
     assert "any written picture in view" in table
+    # views with the picture cut by the frame's edge and the others are the accuracy's views, split
+    lm = r["lmpd"]
+    edge, inside = lm["views_picture_at_frame_edge"], lm["images"] - lm["views_picture_at_frame_edge"]
+    assert 0 <= edge <= lm["images"]
+    right = (lm["accuracy_picture_at_frame_edge"] or 0) * edge + (lm["accuracy_picture_inside_frame"] or 0) * inside
+    assert right == pytest.approx(lm["accuracy"] * lm["images"])
+    assert "frame's edge" in table
 
 
 def test_eval_perception_errors(weights, tmp_path, capsys):
@@ -87,3 +94,12 @@ def test_eval_perception_draws_every_misclassified_view(weights, tmp_path, capsy
         th = tw * 120 // 160 + 6 + 48
         assert tw == 320 and h == -(-n // cols) * (th + 4) + 4, name
     assert set(r["pngs"]) == {"pd", "lmpd"}
+
+
+def test_a_picture_is_cut_by_the_frame_when_its_box_touches_the_border():
+    import numpy as np
+    from agent.train_perception import _at_frame_edge
+    from sim.robot import IMAGE_HEIGHT, IMAGE_WIDTH
+    boxes = np.array([[0, 10, 20, 30], [5, 5, IMAGE_WIDTH, 30], [5, 5, 20, IMAGE_HEIGHT], [3, 0, 9, 9],
+                      [1, 1, IMAGE_WIDTH - 1, IMAGE_HEIGHT - 1]])
+    assert _at_frame_edge(boxes).tolist() == [True, True, True, True, False]
