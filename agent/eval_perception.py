@@ -41,7 +41,7 @@ from agent.vocabulary import PLACE_TYPES
 SHEET_MAX = 60
 #: pd's views binned by the distance to the wall straight ahead (m): its errors are near walls, where
 #: a corridor's end, an office's wall and a hall's corner look alike (session 17, val: 98 of 113 wrong
-#: views were wrong for a net of twice the width as well)
+#: views were wrong for a net 1.5 times as wide as well)
 WALL_AHEAD_BINS = (0.0, 2.0, 3.0, 4.5, float("inf"))
 SHEET_COLUMNS = 6
 
