@@ -237,6 +237,19 @@ def _passing_pose(plan: FloorPlan, lm, rng, off_wall=(0.4, 1.6), before=(1.0, 6.
     return None
 
 
+def _edge_pose(plan: FloorPlan, lm, rng, tries: int = 60):
+    """A pose 1-4 m from the picture that has it at the left or right edge of the frame, its centre
+    from 8 deg inside to 4 deg outside the border: the frame cuts the picture, as it does when a robot
+    turns past one (lmpd's weakest views, session 17)."""
+    from sim.kinematics import wrap_angle
+    base = _landmark_pose(plan, lm, rng, (1.0, 4.0), 45.0, 0.0, tries)
+    if base is None:
+        return None
+    side = 1.0 if rng.random() < 0.5 else -1.0
+    off = math.radians(FOV_DEG / 2 - rng.uniform(-4.0, 8.0))
+    return (base[0], base[1], float(wrap_angle(base[2] + side * off)))
+
+
 # =========================================================================================== rendering
 class _Recorder:
     """Renders poses of one World and keeps per-frame columns."""
@@ -320,7 +333,8 @@ def _aimed_views(rec: _Recorder, lm, sample, n: int, tries: int, min_px: int):
 
 
 def render_building_views(plan: FloorPlan, seed: int, place_views: int = 40, landmark_views: int = 6,
-                          tour_views: int = 3, hidden_every: int = 3, passing_views: int = 0) -> dict[str, np.ndarray]:
+                          tour_views: int = 3, hidden_every: int = 3, passing_views: int = 0,
+                          edge_views: int = 0) -> dict[str, np.ndarray]:
     """All perception views of one building (see the module docstring), as per-frame arrays; ``target``
     is the landmark a landmark/tour view was aimed at (-1 for place views)."""
     from sim.kinematics import wall_boxes
@@ -350,12 +364,17 @@ def render_building_views(plan: FloorPlan, seed: int, place_views: int = 40, lan
             for pose, r in _aimed_views(rec, lm, partial(_passing_pose, plan, lm, prng), passing_views,
                                         passing_views * 3, 30):
                 rec.add(pose, PASS_KIND, lm.id, r)
+        erng = np.random.default_rng([int(seed), 0xED6E])
+        for lm in plan.landmarks:       # landmark views (kind 1) with the picture cut by the frame
+            for pose, r in _aimed_views(rec, lm, partial(_edge_pose, plan, lm, erng), edge_views,
+                                        edge_views * 3, 30):
+                rec.add(pose, 1, lm.id, r)
     return rec.arrays()
 
 
 # =========================================================================================== data folders
 def _building_task(args) -> dict:
-    folder, split, index, seed, offices, place_views, landmark_views, passing_views, sibling_share = args
+    folder, split, index, seed, offices, place_views, landmark_views, passing_views, sibling_share, edge_views = args
     from sim.splits import building_seed
     bseed = building_seed(split, index)
     name = f"{split}-{index:05d}.npz"
@@ -363,7 +382,7 @@ def _building_task(args) -> dict:
     if not path.is_file():
         plan = perception_building(bseed, split, offices, sibling_share)
         arrays = render_building_views(plan, seed * 1_000_003 + bseed, place_views, landmark_views,
-                                       passing_views=passing_views)
+                                       passing_views=passing_views, edge_views=edge_views)
         tmp = path.with_name(path.name + ".tmp.npz")
         np.savez_compressed(tmp, building=np.int64(bseed), **arrays)
         tmp.replace(path)
@@ -374,7 +393,8 @@ def _building_task(args) -> dict:
 
 def make_perception_data(out: str | Path, buildings: int = 60, seed: int = 0, val_buildings: int | None = None,
                          offices: int = OFFICES, workers: int = 1, place_views: int = 40, landmark_views: int = 6,
-                         progress: bool = True, passing_views: int = 4, sibling_share: float = 0.0) -> Path:
+                         progress: bool = True, passing_views: int = 4, sibling_share: float = 0.0,
+                         edge_views: int = 0) -> Path:
     """Render the perception views of ``buildings`` training buildings (``building_seed('train', i)``)
     and ``val_buildings`` validation buildings into ``out`` (one npz per building plus manifest.json).
     Resumable: finished buildings are kept.  Returns the manifest path."""
@@ -390,6 +410,10 @@ def make_perception_data(out: str | Path, buildings: int = 60, seed: int = 0, va
         raise BehavenavError(f"sibling share must be from 0 to 1, got {sibling_share}")
     if sibling_share > 0:   # only then, so that folders made before the option existed stay valid
         params["sibling_share"] = sibling_share
+    if edge_views < 0:
+        raise BehavenavError(f"edge views must be >= 0, got {edge_views}")
+    if edge_views > 0:      # likewise
+        params["edge_views"] = edge_views
     mpath = out / MANIFEST
     if mpath.is_file():
         old = json.loads(mpath.read_text())
@@ -397,9 +421,10 @@ def make_perception_data(out: str | Path, buildings: int = 60, seed: int = 0, va
             raise BehavenavError(f"{out} holds perception data of other parameters ({old.get('params')}); use another folder")
     mpath.write_text(json.dumps({"format": DATA_FORMAT, "version": DATA_VERSION, "params": params,
                                  "complete": False, "buildings": []}, indent=1))
-    tasks = [(str(out), "train", i, seed, offices, place_views, landmark_views, passing_views, sibling_share)
-             for i in range(buildings)]
-    tasks += [(str(out), "val", i, seed, offices, place_views, landmark_views, passing_views, 0.0)
+    tasks = [(str(out), "train", i, seed, offices, place_views, landmark_views, passing_views, sibling_share,
+              edge_views) for i in range(buildings)]
+    # validation buildings get the views that evaluation renders, whatever training is given
+    tasks += [(str(out), "val", i, seed, offices, place_views, landmark_views, passing_views, 0.0, 0)
               for i in range(val_buildings)]
     t0 = time.time()
     bar = tqdm(total=len(tasks), unit="building", desc="perception data", disable=not progress)

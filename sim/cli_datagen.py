@@ -61,6 +61,9 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--sibling-share", type=float, default=0.0, metavar="F",
                    help="with --perception: share (0-1) of each training building's pictures drawn to share ground "
                         "and figure colour with another, so lmpd learns shapes (default 0, as for the shipped lmpd; README: 0.7 tried)")
+    p.add_argument("--edge-views", type=int, default=0, metavar="K",
+                   help="with --perception: extra views per picture of a training building with the picture cut "
+                        "by the frame's left or right edge (default 0, as for the shipped lmpd)")
     p.set_defaults(func=run)
 
     def error(message: str):
@@ -93,10 +96,13 @@ def run(args: argparse.Namespace) -> int:
             raise BehavenavError(f"--passing-views must be >= 0, got {args.passing_views}")
         if not 0.0 <= args.sibling_share <= 1.0:
             raise BehavenavError(f"--sibling-share must be from 0 to 1, got {args.sibling_share}")
+        if args.edge_views < 0:
+            raise BehavenavError(f"--edge-views must be >= 0, got {args.edge_views}")
         from agent.train_perception import make_perception_data
         path = make_perception_data(args.out, buildings=args.maps, seed=args.seed, offices=args.offices,
                                     workers=args.workers, place_views=args.place_views, progress=not args.quiet,
-                                    passing_views=args.passing_views, sibling_share=args.sibling_share)
+                                    passing_views=args.passing_views, sibling_share=args.sibling_share,
+                                    edge_views=args.edge_views)
         print(f"perception views of {args.maps} buildings in {args.out} (manifest {path})")
         return 0
     if args.behavior is None or args.episodes is None or args.out is None:

@@ -81,6 +81,21 @@ def test_passing_views_look_along_the_wall_and_leave_the_other_views_alone():
         assert np.dot(heading, -v) > 0                   # looking towards it, along the wall
 
 
+def test_edge_views_cut_the_picture_at_the_frame_and_leave_the_other_views_alone():
+    from agent.train_perception import _at_frame_edge, render_building_views
+    plan = perception_building(building_seed("train", 3), "train", offices=2)
+    without = render_building_views(plan, 7, place_views=2, landmark_views=1, passing_views=1)
+    full = render_building_views(plan, 7, place_views=2, landmark_views=1, passing_views=1, edge_views=2)
+    n = len(without["kind"])
+    for k in ("pose", "landmark", "kind", "landmark_pixels"):
+        assert np.array_equal(without[k], full[k][:n]), k
+    extra = slice(n, None)
+    assert len(full["kind"]) - n >= len(plan.landmarks) and set(full["kind"][extra].tolist()) == {1}
+    # each is aimed at its picture, the most visible one, and most have it cut by the left or right edge
+    assert np.array_equal(full["landmark"][extra], full["target"][extra])
+    assert (full["landmark_pixels"][extra] >= 30).all() and _at_frame_edge(full["landmark_box"][extra]).mean() > 0.7
+
+
 def test_a_datagen_folder_is_refused_with_a_hint(tmp_path):
     (tmp_path / "manifest.json").write_text(json.dumps({"format": "behavenav-datagen", "version": 1}))
     with pytest.raises(BehavenavError, match="make-data"):

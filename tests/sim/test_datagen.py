@@ -220,6 +220,7 @@ def test_show_prints_a_summary_and_writes_a_contact_sheet(fresh, capsys):
     (["--show", "{tmp}"], "not a datagen dataset: no manifest.json"),
     (["--perception", "--maps", "1", "--sibling-share", "1.5", "--out", "{tmp}/x"], "--sibling-share must be from 0 to 1, got 1.5"),
     (["--perception", "--maps", "1", "--sibling-share", "nan", "--out", "{tmp}/x"], "--sibling-share must be from 0 to 1"),
+    (["--perception", "--maps", "1", "--edge-views", "-1", "--out", "{tmp}/x"], "--edge-views must be >= 0, got -1"),
 ])
 def test_bad_input_is_one_clear_line_and_exit_2(argv, message, tmp_path, capsys):
     (tmp_path / "afile").write_text("")
