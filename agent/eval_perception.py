@@ -78,11 +78,12 @@ def evaluate(buildings: int = 10, seed: int = 0, pd_weights=None, lmpd_weights=N
             pred = pd.predict_batch(views["rgb"][m])
             true = views["place_type"][m].astype(int)
             conf += np.array(pd_confusion(pred, true))
-            ahead = _wall_ahead_bins(plan, views["pose"][m])
+            wall_m = _wall_ahead(plan, views["pose"][m])
+            ahead = np.digitize(wall_m, WALL_AHEAD_BINS[1:-1])
             np.add.at(by_ahead, (true, ahead, 0), (pred == true).astype(int))
             np.add.at(by_ahead, (true, ahead, 1), 1)
             if png_dir is not None:
-                pd_tiles += _pd_failure_tiles(plan, views, np.flatnonzero(m), pred, true, bseed)
+                pd_tiles += _pd_failure_tiles(views, np.flatnonzero(m), pred, true, wall_m, bseed)
         fails: list | None = [] if png_dir is not None else None
         parts.append(evaluate_lmpd_buildings(lm, [views], failures=fails))
         if fails:
@@ -136,13 +137,12 @@ def evaluate(buildings: int = 10, seed: int = 0, pd_weights=None, lmpd_weights=N
     }
 
 
-def _wall_ahead_bins(plan, poses: np.ndarray) -> np.ndarray:
-    """Index into WALL_AHEAD_BINS of each pose's distance to the wall straight ahead."""
+def _wall_ahead(plan, poses: np.ndarray) -> np.ndarray:
+    """Each pose's distance (m) to the wall straight ahead."""
     from agent.train_perception import free_ahead
     from sim.kinematics import wall_boxes
     boxes = wall_boxes(plan)
-    d = np.array([free_ahead(boxes, *(float(v) for v in p)) for p in poses])
-    return np.digitize(d, WALL_AHEAD_BINS[1:-1])
+    return np.array([free_ahead(boxes, *(float(v) for v in p)) for p in poses])
 
 
 def _bin_names() -> list[str]:
@@ -163,18 +163,17 @@ def _by_wall_ahead(by: np.ndarray) -> dict:
                                              for j, c in enumerate(PLACE_TYPES)}}
 
 
-def _pd_failure_tiles(plan, views: dict, rows: np.ndarray, pred: np.ndarray, true: np.ndarray, bseed: int) -> list:
-    from agent.train_perception import free_ahead
-    from sim.kinematics import wall_boxes
+def _pd_failure_tiles(views: dict, rows: np.ndarray, pred: np.ndarray, true: np.ndarray, wall_m: np.ndarray,
+                      bseed: int) -> list:
+    """A tile per wrong answer among the place views ``rows`` (``wall_m``: their distances to the wall ahead)."""
     from sim.sheet import tile
-    boxes = wall_boxes(plan)
     out = []
     for j in np.flatnonzero(pred != true):
         x, y, yaw = (float(v) for v in views["pose"][rows[j]])
         out.append(tile(views["rgb"][rows[j]],
                         f"{PLACE_TYPES[true[j]]} seen as {PLACE_TYPES[pred[j]]}\n"
                         f"building {bseed} view {rows[j]}\n"
-                        f"({x:.1f}, {y:.1f}) {np.degrees(yaw):.0f} deg, wall {free_ahead(boxes, x, y, yaw):.1f} m ahead"))
+                        f"({x:.1f}, {y:.1f}) {np.degrees(yaw):.0f} deg, wall {wall_m[j]:.1f} m ahead"))
     return out
 
 
