@@ -1,7 +1,7 @@
 """Why exploration records wrong edges: explore buildings and sort every recorded activation by
 where the simulator says the robot really was when it started and when it ended.
 
-    python benchmarks/explore_beliefs.py --seed 500000 [--seed 500001 ...] [--offices 8] [--show CAUSE]
+    python benchmarks/explore_beliefs.py --seed 500000 [--seed 500001 ...] [--offices 8] [--show CAUSE] [--plans]
 
 For each activation that recorded a triplet ``<u | b | v>`` (in the ground truth's names through the
 scorer's node match, and the explorer's final names for merged places):
@@ -80,11 +80,44 @@ def explore(seed: int, offices: int):
 
         activations, steps = budgets(offices)
         ex = Explorer(body, max_activations=activations, max_steps=steps, on_event=on_event)
+        navigate, plans = ex._navigate, []
+
+        def traced(here, plan_):                  # each plan run: (plan, start belief, end, true start, true end)
+            start = true_place(plan, truth, body.poses[-1])
+            at = navigate(here, plan_)
+            plans.append((list(plan_), here, at, start, true_place(plan, truth, body.poses[-1]), ex.activations))
+            return at
+
+        ex._navigate = traced
         res = ex.run()
+        ex.plans = plans
         table = landmark_table(world, body.poses, writes)
     finally:
         world.close()
     return ex, res, truth, table, events
+
+
+def print_plans(seed: int, ex, edges: set, match: dict) -> None:
+    """Each plan the explorer ran, in ground-truth names (the final node match): RIGHT (it truly ended
+    at the plan's goal), WRONG (the executor called it successful elsewhere) or FAIL; an edge marked
+    (X) is not in the ground truth.  Shows how one wrong edge misleads many plans."""
+    succ = {(u, b): v for u, b, v in edges}
+    wrong_edges: Counter = Counter()
+    for plan, here, at, start, end, index in ex.plans:
+        def name(n):
+            return match.get(ex.rec.resolve(n), "?")
+        marks = []
+        for u, b, v in plan:
+            U, V = name(u), name(v)
+            ok = (U, b, V) in edges or (b[:2] in ("ch", "cc") and succ.get((succ.get((U, b)), "cf")) == V)
+            marks.append(f"{U} {b} {V}" + ("" if ok else " (X)"))
+            if not ok:
+                wrong_edges[(U, b, V)] += 1
+        status = "FAIL" if at is None else ("RIGHT" if end == name(plan[-1][2]) else "WRONG")
+        print(f"{seed} #{index} {status}: believed at {name(here)}, truly {start}; ended truly at {end}; "
+              f"plan {', '.join(marks)}")
+    for (u, b, v), n in wrong_edges.most_common(3):
+        print(f"{seed}: wrong edge {u} {b} {v} in {n} of {len(ex.plans)} plans")
 
 
 def main(argv=None) -> int:
@@ -93,6 +126,8 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, action="append", required=True,
                     help="building seed, repeatable (eval 1000000+, val 500000+)")
     ap.add_argument("--offices", type=int, default=8)
+    ap.add_argument("--plans", action="store_true",
+                    help="also print every plan the explorer ran, its edges marked against the ground truth")
     ap.add_argument("--show", default=None, metavar="CAUSE",
                     help="print the activations of causes starting with this (e.g. 'start')")
     args = ap.parse_args(argv)
@@ -126,6 +161,9 @@ def main(argv=None) -> int:
                 if args.show and cause.startswith(args.show):
                     print(f"{seed} #{e.index} {cause}: {t[0]} {b} {t[2]} = {match.get(t[0], '?')} {b} "
                           f"{match.get(t[2], '?')}; truly {start} -> {now}")
+        if args.plans:
+            uncut = res.uncut if res.uncut is not None else res.graph    # plans ran before the cut
+            print_plans(seed, ex, edges, score_graph(uncut, truth, table)["match"])
         print(f"seed {seed}: precision {score['precision']}, recall {score['recall']}, "
               f"{res.activations} activations, stopped: {res.stopped_by}", flush=True)
     total = sum(causes.values())
