@@ -37,6 +37,10 @@ How it recognises places (all from images):
 * a door point without an office: a hall's picture that passes at the side on the way into the hall
   makes a door point as an office's does; when every io from one has been tried and none entered an
   office, it is cut out of the finished graph and its cf in and out joined (``_cut_doorless``).
+* facing doors seen as two door points (their pictures hang on opposite sides of them, so they pass
+  out of view 1.7 m apart): each io measures by odometry how far its door was, and a cf between two
+  such points whose doors come out within the graph's 0.75 m makes them one (``_merge_facing``; on one
+  side: one door whose picture was written twice, and one office).
 
 Names: offices ``office-L3`` (by the picture beside their door), door points ``door-L3-left``
 (the door of ``office-L3`` on the robot's left), hall mouths and junction arrivals by their picture
@@ -61,6 +65,7 @@ import networkx as nx
 import numpy as np
 
 from agent.executor import CF_EDGE_AFTER_M, Executor
+from agent.ground_truth import MERGE_DISTANCE
 from agent.guided import GraphRecorder
 from agent.observation import Body, Observation
 from agent.perception import LandmarkMemory, PlaceDetector
@@ -145,6 +150,22 @@ REDO_TRIES = 1
 # (benchmarks/explore_buildings.py prints both, "before_cut").  Cutting door points that oo led to as
 # well gave 72.8% / 62.2% there but took the way out of an office that exploration had found.
 CUT_DOORLESS = True
+# Facing doors whose pictures hang on opposite sides of them (0.85 m before one door, past the other)
+# pass out of view 1.7 m apart, so a cf makes two door points of them, joined by a cf that goes
+# nowhere (val 500001: 8 of its 14 plans ran over one such edge, most of them before both doors were
+# measured: python benchmarks/explore_beliefs.py --seed 500001 --plans).  Pictures cannot tell that from two
+# doors 1.7 m apart; the doors' own positions can, and own odometry measures them: an io's forward
+# travel until its commanded turn passes IO_TURN_DEG, plus IO_TURN_LEAD_M (the turn starts before the
+# door; python benchmarks/io_door_offset.py), places the door from where the picture left the view.
+# A cf between two such door points (one door each) whose doors odometry puts within MERGE_DISTANCE
+# (the graph's own rule for one decision point) merges them (``_merge_facing``).  On one side that is a
+# door whose picture was not recognised a cf later and was written again (val 500003): its two names
+# then make one office.
+MERGE_FACING = True
+IO_TURN_DEG = 45.0
+IO_NEAR_M = 0.4                     # forward travel below this: the door was beside the robot ...
+IO_TURN_LEAD_M = (0.13, 0.43)       # ... and the door this much further on (below IO_NEAR_M, above it;
+                                    # means of 18 and 24 io in val 500001 and 500004, the latter 0.38-0.50)
 
 
 # ------------------------------------------------------------------------------------------ perception
@@ -298,6 +319,7 @@ class CfEnd:
     kind: str
     sightings: list[Sighting]
     steps: int
+    metres: float = 0.0             # own odometry until it ended (a door: until the picture left the view)
 
 
 def _majority(votes: Counter) -> str | None:
@@ -322,7 +344,8 @@ class ExploreEvent:
     "navigate" (a plan run with the executor), "lost" / "relocalised", "surveyed" (a new hall mouth's
     exits, ``detail``), "start picture" (``place``: where looking for the start office's picture
     ended; ``ok``: it was found), "dropped" (``triplet``: an edge a plan failed over, to be tried
-    again), "cut" (``place``: a door point without an office, cut out at the end)."""
+    again), "cut" (``place``: a door point without an office, cut out at the end), "merged"
+    (``triplet``: two door points found to be one, ``_merge_facing``)."""
     kind: str
     index: int
     behavior: str = ""
@@ -347,6 +370,33 @@ class ExploreResult:
     stopped_by: str                 # "done", "activation budget", "step budget", "lost", "stopped"
     cut: list[str] = field(default_factory=list)    # door points without an office, cut out (CUT_DOORLESS)
     uncut: nx.DiGraph | None = None                 # the graph before that cut (benchmarks score both)
+    merged: list[tuple[str, str]] = field(default_factory=list)   # (kept, dropped) door points (MERGE_FACING)
+
+
+class TurnOdometer:
+    """The explorer's body during one io: integrates its own commanded velocities until the commanded
+    turn passes IO_TURN_DEG, which says how far ahead the door was (proprioception, not the pose)."""
+
+    def __init__(self, body: Body) -> None:
+        self.body = body
+        self.yaw = self.forward = 0.0
+        self.turned = False
+
+    def observe(self) -> Observation:
+        return self.body.observe()
+
+    def act(self, vx: float, vy: float, omega: float):
+        if not self.turned:
+            self.forward += (vx * math.cos(self.yaw) - vy * math.sin(self.yaw)) * CONTROL_DT
+            self.yaw += omega * CONTROL_DT
+            self.turned = abs(self.yaw) > math.radians(IO_TURN_DEG)
+        return self.body.act(vx, vy, omega)
+
+    def door_ahead(self) -> float | None:
+        """Metres from where the io started to the door along the heading (None: it never turned)."""
+        if not self.turned:
+            return None
+        return self.forward + IO_TURN_LEAD_M[0 if self.forward < IO_NEAR_M else 1]
 
 
 # ------------------------------------------------------------------------------------------ explorer
@@ -379,6 +429,12 @@ class Explorer:
         self.doubts: Counter = Counter()     # ... -> plans that failed in the activation that ran it
         self.redone: Counter = Counter()     # (place, behavior) -> times its edge was dropped (_doubt)
         self.io_failed: Counter = Counter()  # (place, io) -> activations of it that entered no office
+        self.came_by: str | None = None      # the behavior that brought the robot where it stands now
+        self.door_m: dict[tuple[str, str], float] = {}   # (office key, side) -> metres from where its
+                                             # picture left the view to its door, by odometry (io)
+        self.cf_runs: list[tuple[tuple[str, str], float, tuple[str, str]]] = []  # door -> metres -> door
+                                             # of open cf runs started where the cf before stopped
+        self.merged: list[tuple[str, str]] = []  # door points merged by _merge_facing (kept, dropped)
 
     # ---------------------------------------------------------------- budget
     def _spent(self) -> str | None:
@@ -446,13 +502,14 @@ class Explorer:
         types: deque[str] = deque(maxlen=PD_WINDOW)
         still, prev = 0, None
         halls = self._hall_pictures()
+        metres = 0.0
         for k in range(CF_LIMIT):
             obs = self.body.observe()
             look = self.eyes.look(obs)
             types.append(look.place_type)
             if sum(t == "hall" for t in types) >= PD_NEED:
                 s = self._far_picture(tracker) if FAR_PICTURE else self._hall_sighting(look, tracker)
-                return CfEnd("hall", [s] if s.views else [], k)
+                return CfEnd("hall", [s] if s.views else [], k, metres)
             seen = tracker.update(look, self.steps)
             if seen is not None and (_majority(seen.votes) in ignore
                                      or (seen.side in ("left", "right") and _recognised(seen.votes) in halls)):
@@ -462,22 +519,24 @@ class Explorer:
                     seen = None                       # a hall side wall's picture, leaving the view at the mouth
                 else:
                     seen.side = "hall"                # the hall's own picture, on its far wall
-                    return CfEnd("hall", [seen], k)
+                    return CfEnd("hall", [seen], k, metres)
             if seen is not None:
                 found = [seen]
                 if seen.side in ("left", "right"):
                     found += self._facing(look, seen.side)
                     self.driven_on = self._cf_on(beh, DOOR_ON_M)
-                return CfEnd("door" if seen.side != "ahead" else "ahead", found, k)
-            fb = self.body.act(*beh.act(obs.gray))
+                return CfEnd("door" if seen.side != "ahead" else "ahead", found, k, metres)
+            vx, vy, om = beh.act(obs.gray)
+            fb = self.body.act(vx, vy, om)
+            metres += math.hypot(vx, vy) * CONTROL_DT
             self.steps += 1
             small = obs.gray[::4, ::4].astype(np.int16)
             changed = prev is None or float(np.abs(small - prev).mean()) >= IMAGE_STILL
             prev = small
             still = 0 if (changed and not fb.collided) else still + 1
             if still >= NO_PROGRESS_STEPS:
-                return CfEnd("dead end", [], k)
-        return CfEnd("timeout", [], CF_LIMIT)
+                return CfEnd("dead end", [], k, metres)
+        return CfEnd("timeout", [], CF_LIMIT, metres)
 
     def _hall_sighting(self, look: Look, tracker: Tracker) -> Sighting:
         """The hall's picture as the most picture-like region of the frame where pd said hall, with
@@ -656,8 +715,9 @@ class Explorer:
     def _office_key(self, node: str) -> str:
         return node[len("office-"):]
 
-    def _execute(self, here: str, behavior: str, target: str, kind: str) -> bool:
-        """One activation with the executor's stop rules (oo, io, oio, ch, cc), on a scratch graph."""
+    def _execute(self, here: str, behavior: str, target: str, kind: str, body: Body | None = None) -> bool:
+        """One activation with the executor's stop rules (oo, io, oio, ch, cc), on a scratch graph
+        (``body``: a wrapper of the explorer's body that measures it)."""
         g = self.rec.graph.copy()
         if here not in g:
             g.add_node(here, kind="office")
@@ -666,7 +726,7 @@ class Explorer:
         if g.has_edge(here, target):
             g.remove_edge(here, target)
         g.add_edge(here, target, behavior=behavior)
-        ex = Executor(self.body, g, self.memory, weights=self.weights, pd=self.pd, replan=False,
+        ex = Executor(body or self.body, g, self.memory, weights=self.weights, pd=self.pd, replan=False,
                       should_stop=self.should_stop)
         res = ex.run([(here, behavior, target)], here)
         self.steps += res.steps
@@ -690,17 +750,25 @@ class Explorer:
         elif behavior in ("iol", "ior"):
             side = "left" if behavior == "iol" else "right"
             keys = [o for o, s in self.rec.graph.nodes[here].get("doors", {}).items() if s == side] or [START]
-            if self._execute(here, behavior, "?office", "office") and self._in_office():
+            odo = TurnOdometer(self.body)
+            if self._execute(here, behavior, "?office", "office", odo) and self._in_office():
                 result = self.rec.add(here, behavior, self._office(keys[0]))
+                ahead = odo.door_ahead()
+                if self.came_by == "cf" and ahead is not None and len(keys) == 1:
+                    self.door_m.setdefault((keys[0], side), DOOR_ON_M + ahead)   # stood DOOR_ON_M past
+                    self._merge_facing()
             else:
                 self.io_failed[(here, behavior)] += 1
             if result is None and RELABEL_JUNCTIONS and self.tries[(here, behavior)] >= TRIES:
                 self._not_a_door(here, keys[0], side)
         elif behavior == "cf":
+            came_by = self.came_by
             end = self._open_cf(self._marks(here))
             node = self._surveyed(self._node_of(end))
             if node is not None and self.rec.resolve(node) != self.rec.resolve(here):
                 result = self.rec.add(here, "cf", node)
+                if came_by == "cf" and end.kind == "door":
+                    self._cf_run(here, end.metres, result)
             else:
                 why = f"{end.kind} after {end.steps} steps" + (" at the place it started" if node else "")
             if result is None and end.kind == "dead end":
@@ -913,6 +981,43 @@ class Explorer:
                 self._turn_round()
         return None
 
+    def _one_door(self, node: str) -> tuple[str, str] | None:
+        """The (office key, side) of door point ``node`` when it has exactly one door, else None."""
+        node = self.rec.resolve(node)
+        doors = (self.rec.graph.nodes[node].get("doors") or {}) if node in self.rec.graph else {}
+        return next(iter(doors.items())) if len(doors) == 1 else None
+
+    def _cf_run(self, start: str, metres: float, end: str) -> None:
+        """Note an open cf from door point ``start`` (where the cf before it stopped) that drove
+        ``metres`` until the picture of door point ``end`` left the view: the two may be one place,
+        with facing doors or (on one side) one door whose picture was written twice (``_merge_facing``)."""
+        a, b = self._one_door(start), self._one_door(end)
+        if a is not None and b is not None and START not in (a[0], b[0]):
+            self.cf_runs.append((a, metres, b))
+            self._merge_facing()
+
+    def _merge_facing(self) -> None:
+        """Merge the door points of each noted cf run whose doors odometry puts within MERGE_DISTANCE
+        of each other (see MERGE_FACING); two names on one side then make one office.  The run started DOOR_ON_M past where the first door's
+        picture left the view; the second door is ``door_m`` past where its picture did."""
+        if not MERGE_FACING:
+            return
+        g = self.rec.graph
+        for a, metres, b in list(self.cf_runs):
+            if a not in self.door_m or b not in self.door_m:
+                continue
+            p, q = self.rec.resolve(self.rec._doors[a]), self.rec.resolve(self.rec._doors[b])
+            gap = DOOR_ON_M + metres + self.door_m[b] - self.door_m[a]
+            self.cf_runs.remove((a, metres, b))
+            if p == q or not (g.has_edge(p, q) and g.edges[p, q]["behavior"] == "cf"):
+                continue
+            if abs(gap) < MERGE_DISTANCE and self._one_door(p) == a and self._one_door(q) == b:
+                kept = self.rec.merge(p, q)
+                self.merged.append((kept, q))
+                self._learn_start_office()            # one side's two names: one office, written twice
+                self.on_event(ExploreEvent("merged", self.activations, "cf", (p, "cf", q),
+                                           detail=f"doors {gap:+.2f} m apart by odometry"))
+
     def _cut_doorless(self) -> list[str]:
         """Cut out the door points that only cf led to and from, from which every io was tried and none
         entered an office (see CUT_DOORLESS); each cf into one and each cf out of it become one cf.
@@ -961,19 +1066,23 @@ class Explorer:
                     stopped = "unreachable"
                     break
                 at, arrived_by = self._wander(here, arrived_by)
+                self.came_by = arrived_by
                 why = "no known way to the untried behaviors"
             else:
                 plan, (node, behavior) = nxt
                 at = self._navigate(here, plan) if plan else here
+                if plan and at is not None:
+                    self.came_by = plan[-1][1]
                 if at is None:
                     self.tries[(node, behavior)] += 1  # a place it cannot get to counts as a try
                     why = f"on the way to {node}"
                 else:
                     at, why = self._try(self.rec.resolve(node), behavior), f"after {behavior}"
-                    arrived_by = self._arrival(behavior)
+                    arrived_by = self.came_by = self._arrival(behavior)
             if at is None:
                 self.on_event(ExploreEvent("lost", self.activations, detail=why))
                 at, arrived_by = self._relocalise(), "cf"
+                self.came_by = arrived_by
                 if at is None:
                     stopped = "lost"
                     break
@@ -983,4 +1092,4 @@ class Explorer:
         untried = [f"{n} {b}" for n, b in self._todo()]
         failed = sorted(f"{n} {b}" for n, b in self.impossible if n not in cut)
         return ExploreResult(self.rec.graph, self.memory, self.activations, self.steps, untried, failed,
-                             list(self.rec.conflicts), stopped, cut, uncut)
+                             list(self.rec.conflicts), stopped, cut, uncut, list(self.merged))

@@ -435,6 +435,74 @@ def test_a_door_point_without_an_office_is_cut_out_and_its_cf_joined():
     assert [(e.kind, e.place) for e in events] == [("cut", fake)]
 
 
+def test_the_io_odometer_measures_the_forward_travel_before_the_turn():
+    """TurnOdometer integrates the commands it passes on: 1 m straight, then a turn; the door is that
+    metre plus the turn's lead ahead, and an io that never turned measured nothing."""
+    from agent.explore import IO_TURN_LEAD_M, TurnOdometer
+    body = _LogBody()
+    odo = TurnOdometer(body)
+    assert odo.door_ahead() is None
+    for _ in range(20):
+        odo.act(0.5, 0.0, 0.0)
+    for _ in range(10):
+        odo.act(0.2, 0.0, 1.0)                               # 1 rad: past 45 deg after 8 steps
+    odo.act(0.5, 0.0, 0.0)
+    assert len(body.commands) == 31                        # every command reached the body
+    assert odo.turned and 1.1 < odo.forward < 1.2          # 1.0 m + the arc until the turn passed 45 deg
+    assert odo.door_ahead() == pytest.approx(odo.forward + IO_TURN_LEAD_M[1])
+
+
+def test_facing_doors_split_by_their_pictures_are_merged_by_odometry():
+    """Two door points on opposite sides joined by a cf become one when the doors are within the
+    graph's 0.75 m by odometry, and stay two when they are further apart; a measurement missing
+    leaves them as they are."""
+    from agent.explore import DOOR_ON_M
+    events = []
+    ex = Explorer(_NoBody(), on_event=events.append)
+    rec = ex.rec
+    p, q, r = rec.door({"L1": "left"}), rec.door({"L2": "right"}), rec.door({"L3": "left"})
+    rec.add(p, "cf", q)
+    rec.add(q, "cf", r)
+    rec.add(p, "iol", ex._office("L1"))
+    rec.add(q, "ior", ex._office("L2"))
+    rec.add(ex._office("L2"), "ool", q)
+    ex.door_m[("L1", "left")] = 1.9                       # L1 hangs before its door: door 1.9 m on
+    ex._cf_run(p, 1.0, q)                                 # L2's picture left the view 1.0 m further
+    assert rec.resolve(q) == q and ex.cf_runs            # L2's door not measured yet: nothing merged
+    ex.door_m[("L2", "right")] = 0.3                      # L2 hangs past its door
+    ex._merge_facing()                                    # doors: 1.9 - 0.7 = 1.2 and 1.0 + 0.3 = 1.3 m on
+    kept = rec.resolve(q)
+    assert kept == p and rec.graph.nodes[p]["doors"] == {"L1": "left", "L2": "right"}
+    assert rec.graph.edges[p, r]["behavior"] == "cf" and rec.graph.edges[p, "office-L2"]["behavior"] == "ior"
+    assert rec.graph.edges["office-L2", p]["behavior"] == "ool" and not rec.graph.has_edge(p, p)
+    assert [e.kind for e in events] == ["merged"] and ex.merged == [(p, q)] and not ex.cf_runs
+    s = rec.door({"L4": "right"})
+    rec.add(r, "cf", s)
+    ex.door_m[("L3", "left")] = 0.3
+    ex.door_m[("L4", "right")] = 0.3
+    ex._cf_run(r, 1.0, s)                                 # doors 1.0 + 0.7 = 1.7 m apart: two points
+    assert rec.resolve(s) == s and rec.graph.has_edge(r, s) and len(events) == 1
+    assert DOOR_ON_M == pytest.approx(0.7)
+
+
+def test_a_door_whose_picture_was_written_twice_is_merged_into_one_office():
+    """Two door points on one side, doors within 0.75 m by odometry: one door, its picture not
+    recognised a cf later and written again; the two names make one office."""
+    ex = Explorer(_NoBody())
+    rec = ex.rec
+    x, y = rec.door({"L6": "left"}), rec.door({"L7": "left"})
+    rec.add(x, "cf", y)
+    rec.add(x, "iol", ex._office("L6"))
+    rec.add(y, "iol", ex._office("L7"))
+    ex.door_m[("L6", "left")] = 1.9
+    ex.door_m[("L7", "left")] = 0.9
+    ex._cf_run(x, 0.5, y)                                 # doors at 1.2 and 1.4 m on
+    g = rec.graph
+    assert rec.resolve(y) == x and g.nodes[x]["doors"] == {"L6": "left", "L7": "left"}
+    assert rec.resolve("office-L7") == "office-L6" and "office-L7" not in g
+    assert g.edges[x, "office-L6"]["behavior"] == "iol" and not g.has_edge(x, x)
+
+
 def test_the_belief_benchmark_sorts_recorded_edges_by_cause():
     """benchmarks/explore_beliefs.py: a wrong triplet is blamed on the start belief, the end's name
     or the motion, from the true places at its start and end."""
