@@ -998,8 +998,9 @@ class Explorer:
 
     def _merge_facing(self) -> None:
         """Merge the door points of each noted cf run whose doors odometry puts within MERGE_DISTANCE
-        of each other (see MERGE_FACING); two names on one side then make one office.  The run started DOOR_ON_M past where the first door's
-        picture left the view; the second door is ``door_m`` past where its picture did."""
+        of each other (see MERGE_FACING); two names on one side then make one office.  The run
+        started DOOR_ON_M past where the first door's picture left the view; the second door is
+        ``door_m`` past where its picture did."""
         if not MERGE_FACING:
             return
         g = self.rec.graph
