@@ -996,6 +996,10 @@ class Explorer:
             self.cf_runs.append((a, metres, b))
             self._merge_facing()
 
+    def door_gap(self, a: tuple[str, str], metres: float, b: tuple[str, str]) -> float:
+        """Metres from door ``a`` to door ``b`` by odometry, for a cf run noted by ``_cf_run``."""
+        return DOOR_ON_M + metres + self.door_m[b] - self.door_m[a]
+
     def _merge_facing(self) -> None:
         """Merge the door points of each noted cf run whose doors odometry puts within MERGE_DISTANCE
         of each other (see MERGE_FACING); two names on one side then make one office.  The run
@@ -1008,7 +1012,7 @@ class Explorer:
             if a not in self.door_m or b not in self.door_m:
                 continue
             p, q = self.rec.resolve(self.rec._doors[a]), self.rec.resolve(self.rec._doors[b])
-            gap = DOOR_ON_M + metres + self.door_m[b] - self.door_m[a]
+            gap = self.door_gap(a, metres, b)
             self.cf_runs.remove((a, metres, b))
             if p == q or not (g.has_edge(p, q) and g.edges[p, q]["behavior"] == "cf"):
                 continue

@@ -33,18 +33,21 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 
+def is_truth(truth_edges: set, u: str | None, b: str, v: str | None) -> bool:
+    """``<u | b | v>`` is a ground-truth edge; ch and cc are recorded as ch + cf, so their pair is compared."""
+    if b[:2] in ("ch", "cc"):
+        succ = {(x, c): y for x, c, y in truth_edges}
+        return succ.get((succ.get((u, b)), "cf")) == v
+    return (u, b, v) in truth_edges
+
+
 def classify(truth_edges: set, match: dict, triplet: tuple, start: str | None, end: str | None) -> str:
     """The cause of one recorded triplet (module docstring); ``start`` / ``end``: true places."""
     u, b, v = triplet
     if u not in match or v not in match:
         return "unmatched"
     U, V = match[u], match[v]
-    succ = {(a, c): d for a, c, d in truth_edges}
-    if b[:2] in ("ch", "cc"):                   # recorded as ch + cf: compare the pair
-        right = succ.get((succ.get((U, b)), "cf")) == V
-        motion = succ.get((succ.get((start, b)), "cf")) == end
-    else:
-        right, motion = (U, b, V) in truth_edges, (start, b, end) in truth_edges
+    right, motion = is_truth(truth_edges, U, b, V), is_truth(truth_edges, start, b, end)
     if right:
         return "right"
     if U != start:
@@ -101,7 +104,6 @@ def print_plans(seed: int, ex, edges: set, match: dict) -> None:
     """Each plan the explorer ran, in ground-truth names (the final node match): RIGHT (it truly ended
     at the plan's goal), WRONG (the executor called it successful elsewhere) or FAIL; an edge marked
     (X) is not in the ground truth.  Shows how one wrong edge misleads many plans."""
-    succ = {(u, b): v for u, b, v in edges}
     wrong_edges: Counter = Counter()
     for plan, here, at, start, end, index in ex.plans:
         def name(n):
@@ -109,7 +111,7 @@ def print_plans(seed: int, ex, edges: set, match: dict) -> None:
         marks = []
         for u, b, v in plan:
             U, V = name(u), name(v)
-            ok = (U, b, V) in edges or (b[:2] in ("ch", "cc") and succ.get((succ.get((U, b)), "cf")) == V)
+            ok = (U, b, V) in edges or is_truth(edges, U, b, V)      # a plan's ch runs to a corridor start
             marks.append(f"{U} {b} {V}" + ("" if ok else " (X)"))
             if not ok:
                 wrong_edges[(U, b, V)] += 1

@@ -82,7 +82,7 @@ def explore(seed: int, offices: int) -> tuple[list[dict], list[dict]]:
         def judged():                          # each facing-door candidate with both doors measured
             for a, metres, b in ex.cf_runs:
                 if a in ex.door_m and b in ex.door_m:
-                    pairs.append({"a": a, "b": b, "gap": E.DOOR_ON_M + metres + ex.door_m[b] - ex.door_m[a]})
+                    pairs.append({"a": a, "b": b, "gap": ex.door_gap(a, metres, b)})
             merge()
 
         ex._merge_facing = judged
