@@ -150,6 +150,15 @@ REDO_TRIES = 1
 # (benchmarks/explore_buildings.py prints both, "before_cut").  Cutting door points that oo led to as
 # well gave 72.8% / 62.2% there but took the way out of an office that exploration had found.
 CUT_DOORLESS = True
+# Two door points followed by one (GraphRecorder's ``merge_doors``).  The first explorer merged them,
+# taking one for a picture written twice, but the point they are followed by is named by lmpd: a
+# picture taken for another of like colours then merged two real door points, the merge moved their
+# door pairs together, and two offices on one side became one (``_learn_start_office``), whose edges
+# all went wrong (val 500002: O6's office merged into O2's, and 6 of the 14 plans ran over one wrong cf).
+# Kept apart, the second cf predecessor is a conflict: one wrong edge, not a cascade.  On val
+# 500000-500011 precision 73.6 -> 79.2%, recall 59.4 -> 71.3% (390 -> 469 right of 530 -> 592 learned
+# edges; python benchmarks/explore_buildings.py --split val --first F --buildings 6 --offices 8, F = 0, 6).
+MERGE_DOOR_POINTS = False
 # Facing doors whose pictures hang on opposite sides of them (0.85 m before one door, past the other)
 # pass out of view 1.7 m apart, so a cf makes two door points of them, joined by a cf that goes
 # nowhere (val 500001: 8 of its 14 plans ran over one such edge, most of them before both doors were
@@ -415,7 +424,7 @@ class Explorer:
         self.max_activations, self.max_steps = max_activations, max_steps
         self.on_event = on_event or (lambda e: None)
         self.should_stop = should_stop or (lambda: False)
-        self.rec = GraphRecorder(unnamed_keys=frozenset({START}), merge_doors=True)
+        self.rec = GraphRecorder(unnamed_keys=frozenset({START}), merge_doors=MERGE_DOOR_POINTS)
         self.steps = 0
         self.activations = 0
         self.tries: Counter = Counter()

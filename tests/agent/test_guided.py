@@ -72,6 +72,23 @@ def test_recorder_merges_by_determinism():
     assert rec.graph.number_of_nodes() == 4 and rec.conflicts == []
 
 
+
+@pytest.mark.parametrize("merge_doors", [False, True])
+def test_two_named_door_points_before_one_merge_only_when_asked(merge_doors):
+    """A cf from a second named door point into one that already follows another: the explorer keeps
+    the two apart (the end may be a misrecognised picture), a conflict, not a merge of two offices."""
+    rec = GraphRecorder(merge_doors=merge_doors)
+    p, q, v = rec.door({"L1": "left"}), rec.door({"L2": "right"}), rec.door({"L3": "left"})
+    rec.add(p, "cf", v)
+    rec.add(q, "cf", v)
+    if merge_doors:
+        assert rec.resolve(q) == rec.resolve(p) and rec.conflicts == []
+        assert rec.graph.nodes[rec.resolve(p)]["doors"] == {"L1": "left", "L2": "right"}
+    else:
+        assert rec.resolve(q) == q and rec.resolve(p) == p
+        assert rec.graph.has_edge(p, v) and rec.graph.has_edge(q, v)
+        assert rec.conflicts == [f"{v} follows both {p} and {q} along the corridor"]
+
 @pytest.mark.parametrize("bad, why", [
     ("you are in office 1\nfly to the moon", "cannot parse"),
     ("leave the office to the right", "starts by naming"),
