@@ -18,8 +18,8 @@ How it recognises places (all from images):
   place, more than the views that name none (``_recognised``); else a picture passed at the side is
   looked at face on, and one still not recognised is written as a new place ``L<n>``;
 * a hall mouth is where ``pd`` says hall steadily; its own picture hangs on the far wall, and is named
-  from views on the spot of the picture nearest straight ahead (with the views in which it was tracked
-  on the way in, ``_far_picture``); a known hall's picture passed at the side is not an office door;
+  from the views in which it was tracked on the way in; a known hall's picture passed at the side is
+  not an office door;
 * an io that says it is in an office is checked by looking round (``_in_office``);
 * a hall mouth's exits: every exit's picture hangs on the wall facing it, so the first time it reaches
   a mouth the robot turns on the spot to look at the side walls and the far one (``_survey_hall``)
@@ -130,8 +130,11 @@ MEET_START = True                   # off: the start office's picture is met lik
 # explored val 500000-500011 no better (precision 76.9 -> 76.4%, recall 58.6 -> 57.9%, with hall
 # relocalisations turning a quarter up to 8 times) while door points followed by one were merged
 # (MERGE_DOOR_POINTS); without those merges (session 19), alone: precision 79.2 -> 80.9%, recall 71.3%
-# both ways, 166 -> 155 activations (470 right of 581 learned edges against 469 of 592): on.
-FAR_PICTURE = True                  # on: name a hall mouth by _far_picture, not the most picture-like region
+# both ways, 166 -> 155 activations (470 right of 581 learned edges against 469 of 592).  On the 20
+# eval buildings 84.2 / 74.4% -> 87.7 / 71.1%, but 2 of them stopped lost early (1000000 after 45
+# activations, 1000008 after 22; not diagnosed, most likely _relocalise: a hall end then has a sighting
+# only with a picture near straight ahead, and four ends without one are "lost").  Off until that is fixed.
+FAR_PICTURE = False                 # on: name a hall mouth by _far_picture, not the most picture-like region
 FAR_COLUMNS = 2.7                   # ~20 deg: the far picture's columns' centre from the image's middle
 FAR_LOOK_RAD = (0.0, -0.1, 0.1)     # views on the spot for naming it (whole 0.1 rad control steps)
 # Doubted edges (Explorer._doubt): a plan that fails in an activation casts doubt on the triplets of that
@@ -551,7 +554,7 @@ class Explorer:
 
     def _hall_sighting(self, look: Look, tracker: Tracker) -> Sighting:
         """The hall's picture as the most picture-like region of the frame where pd said hall, with
-        its track's views (the rule while FAR_PICTURE is off)."""
+        its track's views (the rule in use; FAR_PICTURE switches to _far_picture)."""
         s = Sighting("hall")
         if look.region is not None:
             t = tracker.track
