@@ -58,8 +58,10 @@ class GraphRecorder:
     _doors: dict[tuple[str, str], str] = field(default_factory=dict)
     _alias: dict[str, str] = field(default_factory=dict)
     unnamed_keys: frozenset = frozenset()        # door keys that name nothing yet (the explorer's start office)
-    merge_doors: bool = False     # two door points followed by one decision point are one (exploration:
-                                  # a picture not recognised from the other way round was written twice)
+    merge_doors: bool = False     # two door points followed by one decision point are one (a picture not
+                                  # recognised from the other way round was written twice); exploration
+                                  # leaves it off (agent.explore.MERGE_DOOR_POINTS: a misnamed end merged
+                                  # two real doors)
     _count: int = 0
 
     # ---------------------------------------------------------------- places

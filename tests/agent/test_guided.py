@@ -72,7 +72,6 @@ def test_recorder_merges_by_determinism():
     assert rec.graph.number_of_nodes() == 4 and rec.conflicts == []
 
 
-
 @pytest.mark.parametrize("merge_doors", [False, True])
 def test_two_named_door_points_before_one_merge_only_when_asked(merge_doors):
     """A cf from a second named door point into one that already follows another: the explorer keeps
@@ -88,6 +87,7 @@ def test_two_named_door_points_before_one_merge_only_when_asked(merge_doors):
         assert rec.resolve(q) == q and rec.resolve(p) == p
         assert rec.graph.has_edge(p, v) and rec.graph.has_edge(q, v)
         assert rec.conflicts == [f"{v} follows both {p} and {q} along the corridor"]
+
 
 @pytest.mark.parametrize("bad, why", [
     ("you are in office 1\nfly to the moon", "cannot parse"),
