@@ -25,6 +25,15 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 
+def learned_offices(score: dict) -> dict[str, str]:
+    """Ground-truth office -> the first learned office node the scorer matched to it."""
+    learned, inverse = score["_objects"]["graph"], {}
+    for node, gt in score["match"].items():
+        if learned.nodes[node].get("kind") == "office":
+            inverse.setdefault(gt, node)
+    return inverse
+
+
 def _missions(score: dict, k: int, seed: int) -> dict:
     """K missions on the learned graph and on the ground truth, from the same true start poses."""
     import numpy as np
@@ -34,10 +43,7 @@ def _missions(score: dict, k: int, seed: int) -> dict:
     from sim.world import World
     objs = score["_objects"]
     plan, truth, learned, memory = objs["plan"], objs["truth"], objs["graph"], objs["memory"]
-    inverse = {}
-    for node, gt in score["match"].items():
-        if learned.nodes[node].get("kind") == "office":
-            inverse.setdefault(gt, node)
+    inverse = learned_offices(score)
     offices = [o.id for o in plan.offices]
     rng = np.random.default_rng([seed, 0xE7])
     out = {"learned": 0, "truth": 0, "missions": k, "unplannable_on_learned": 0}

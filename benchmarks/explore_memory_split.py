@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 
 def renamed_memory(tour, table: dict[str, str]):
@@ -37,6 +38,7 @@ def renamed_memory(tour, table: dict[str, str]):
 def main(argv=None) -> int:
     import torch
     from agent.cli_explore import explore_building
+    from explore_buildings import learned_offices
     from agent.errors import BehavenavError
     from agent.missions import build_memory, run_mission
     from sim.locate import office_start_pose, true_place
@@ -53,10 +55,7 @@ def main(argv=None) -> int:
     o = s["_objects"]
     plan, truth, learned, memory = o["plan"], o["truth"], o["graph"], o["memory"]
     print(f"seed {args.seed}: precision {s['precision']}, recall {s['recall']}")
-    inverse: dict[str, str] = {}
-    for node, gt in s["match"].items():
-        if learned.nodes[node].get("kind") == "office":
-            inverse.setdefault(gt, node)
+    inverse = learned_offices(s)
     rng = np.random.default_rng([args.seed, 0xE7])
     offices = [x.id for x in plan.offices]
     out = {"truth": 0, "learned, explored memory": 0, "learned, tour memory renamed": 0, "unplannable": 0}
