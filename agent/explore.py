@@ -132,9 +132,11 @@ MEET_START = True                   # off: the start office's picture is met lik
 # (MERGE_DOOR_POINTS); without those merges (session 19), alone: precision 79.2 -> 80.9%, recall 71.3%
 # both ways, 166 -> 155 activations (470 right of 581 learned edges against 469 of 592).  On the 20
 # eval buildings 84.2 / 74.4% -> 87.7 / 71.1%, but 2 of them stopped lost early (1000000 after 45
-# activations, 1000008 after 22; not diagnosed, most likely _relocalise: a hall end then has a sighting
-# only with a picture near straight ahead, and four ends without one are "lost").  Off until that is fixed.
-FAR_PICTURE = False                 # on: name a hall mouth by _far_picture, not the most picture-like region
+# activations, 1000008 after 22): a relocalising cf into a hall then had a sighting only with a picture
+# near straight ahead, and four hall ends without one are "lost".  Session 20: relocalising, a hall
+# without a far picture is named by its most picture-like region (_open_cf's ``lost``), a guess as
+# before: eval 87.3 / 75.8% (818 of 937, 800 of 1056), 1000000 and 1000008 no longer lost.
+FAR_PICTURE = True                  # on: name a hall mouth by _far_picture, not the most picture-like region
 FAR_COLUMNS = 2.7                   # ~20 deg: the far picture's columns' centre from the image's middle
 FAR_LOOK_RAD = (0.0, -0.1, 0.1)     # views on the spot for naming it (whole 0.1 rad control steps)
 # Doubted edges (Explorer._doubt): a plan that fails in an activation casts doubt on the triplets of that
@@ -507,9 +509,11 @@ class Explorer:
         self._straight(-ahead)
         return views, steps, votes
 
-    def _open_cf(self, ignore: set[str] = frozenset()) -> CfEnd:
+    def _open_cf(self, ignore: set[str] = frozenset(), lost: bool = False) -> CfEnd:
         """Follow the corridor until the next decision point, whatever it is (module docstring);
-        pictures in ``ignore`` (those of the place it starts at) do not count."""
+        pictures in ``ignore`` (those of the place it starts at) do not count.  ``lost``: a hall
+        with no far picture (FAR_PICTURE) is named by its most picture-like region, as a guess
+        beats being lost (four ends without a name are)."""
         beh = self._behavior("cf")
         self.driven_on = 0.0
         tracker = Tracker(self.eyes.cols)
@@ -523,6 +527,8 @@ class Explorer:
             types.append(look.place_type)
             if sum(t == "hall" for t in types) >= PD_NEED:
                 s = self._far_picture(tracker) if FAR_PICTURE else self._hall_sighting(look, tracker)
+                if lost and not s.views:
+                    s = self._hall_sighting(look, tracker)
                 return CfEnd("hall", [s] if s.views else [], k, metres)
             seen = tracker.update(look, self.steps)
             if seen is not None and (_majority(seen.votes) in ignore
@@ -982,7 +988,7 @@ class Explorer:
                 return None
             if self.pd.predict(self.body.observe().gray) == "office":     # in a room: out first
                 self._execute("?office", "oor", "?door", "point")
-            end = self._open_cf()
+            end = self._open_cf(lost=True)
             self.activations += 1
             if end.kind in ("door", "ahead") or (end.kind == "hall" and end.sightings):
                 node = self._node_of(end)

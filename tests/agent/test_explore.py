@@ -334,6 +334,29 @@ def test_a_hall_is_named_from_the_views_of_its_picture_on_the_way_in():
     assert _recognised(s.votes) == "L4"
 
 
+def test_a_lost_robot_names_a_hall_without_a_far_picture_by_its_most_picture_like_region(monkeypatch):
+    """With FAR_PICTURE a hall mouth is named only by a picture near straight ahead; exploring, a
+    mouth without one stays anonymous, but relocalising takes the most picture-like region instead
+    (four hall ends without a name were "lost": eval 1000000 and 1000008 stopped early)."""
+    import agent.explore as explore
+    monkeypatch.setattr(explore, "FAR_PICTURE", True)
+
+    def reach_hall(lost):
+        ex = Explorer(_LogBody())
+        ex._behavior = lambda name: _Ahead()
+        hall = [Look("hall", 31, 1, 0.9, 2, [], "L4", RGB, 31) for _ in range(4)]   # a side wall's picture
+        it = iter([_look(None) for _ in range(3)] + hall)
+        ex.eyes.look = lambda obs: next(it)
+        ex.eyes.central = lambda obs, within: Look("hall", None, None, 0.0, 0, [], None, RGB)
+        return ex._open_cf(lost=lost)
+
+    plain = reach_hall(False)
+    assert plain.kind == "hall" and plain.sightings == []
+    end = reach_hall(True)
+    (s,) = end.sightings
+    assert end.kind == "hall" and s.side == "hall" and s.votes["L4"] >= 1
+
+
 def test_the_start_office_is_named_by_its_picture_right_after_leaving_it():
     """After the first oo the robot turns round and passes its own door's picture: written first, it
     names the start office (the simulator agrees it is O1's), the door point just left gets it on the
