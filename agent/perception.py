@@ -213,7 +213,23 @@ class LandmarkMemory:
         showing that picture; optional boxes locate it).  Writing a place again adds slots to it."""
         if not isinstance(place, str) or not place:
             raise BehavenavError(f"write: place must be a non-empty string, got {place!r}")
-        keys = self.detector.keys(images, boxes)
+        self.add_keys(place, self.detector.keys(images, boxes))
+
+    def keys_of(self, place: str) -> np.ndarray:
+        """(slots, dim) keys written for ``place`` (a copy), e.g. to give them to another memory."""
+        if place not in self.places:
+            raise BehavenavError(f"keys_of: {place!r} is not in this memory (it has {len(self.places)} places)")
+        return self._keys[self._slot_place == self.places.index(place)].copy()
+
+    def add_keys(self, place: str, keys: np.ndarray) -> None:
+        """Add slots for ``place`` from keys made by this memory's detector (:meth:`keys_of`, or
+        :meth:`LandmarkDetector.keys`): a memory under other names without rendering views again."""
+        if not isinstance(place, str) or not place:
+            raise BehavenavError(f"add_keys: place must be a non-empty string, got {place!r}")
+        keys = np.asarray(keys, np.float32)
+        if keys.ndim != 2 or (self._keys.size and keys.shape[1] != self._keys.shape[1]):
+            want = self._keys.shape[1] if self._keys.size else "D"
+            raise BehavenavError(f"add_keys: keys for {place!r} must be (slots, {want}), got {keys.shape}")
         if place not in self.places:
             self.places.append(place)
         pid = self.places.index(place)

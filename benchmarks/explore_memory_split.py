@@ -25,13 +25,9 @@ def renamed_memory(tour, table: dict[str, str]):
     """The tour's memory with each explorer picture name carrying the keys of its matched place."""
     from agent.perception import LandmarkMemory
     mem = LandmarkMemory(tour.detector)
-    mem._keys = np.zeros((0, tour._keys.shape[1]), np.float32)
     for name, place in table.items():
         if place in tour.places:
-            keys = tour._keys[tour._slot_place == tour.places.index(place)]
-            mem.places.append(name)
-            mem._keys = np.concatenate([mem._keys, keys])
-            mem._slot_place = np.concatenate([mem._slot_place, np.full(len(keys), len(mem.places) - 1)])
+            mem.add_keys(name, tour.keys_of(place))
     return mem
 
 

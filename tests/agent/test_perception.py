@@ -231,6 +231,26 @@ def test_empty_memory_detects_nothing(random_weights):
         mem.write("", _scene(3))
 
 
+def test_keys_copied_under_another_name_score_as_the_written_ones(random_weights):
+    """A memory built from another's keys (a tour's memory under the explorer's picture names)
+    scores each image as the memory the keys came from, without rendering views again."""
+    det = LandmarkDetector(random_weights[1])
+    tour = LandmarkMemory(det)
+    tour.write("O1", np.stack([_scene(3, 64, 48), _scene(3, 32, 32)]))
+    tour.write("H1s", _scene(77, 48, 48))
+    renamed = LandmarkMemory(det)
+    renamed.add_keys("L2", tour.keys_of("H1s"))
+    renamed.add_keys("L1", tour.keys_of("O1"))
+    assert renamed.places == ["L2", "L1"] and renamed.slots == 3 and tour.keys_of("O1").shape[0] == 2
+    img = _scene(77, 16, 64)
+    a, b = tour.scores(img), renamed.scores(img)
+    assert [b["L1"], b["L2"]] == pytest.approx([a["O1"], a["H1s"]], rel=1e-5)
+    with pytest.raises(BehavenavError, match="'O9' is not in this memory"):
+        tour.keys_of("O9")
+    with pytest.raises(BehavenavError, match=r"keys for 'L3' must be \(slots, \d+\)"):
+        renamed.add_keys("L3", np.zeros((2, 5), np.float32))
+
+
 # ---------------------------------------------------------------------------------------- memory files
 def test_memory_save_load_round_trip(random_weights, tmp_path):
     det = LandmarkDetector(random_weights[1])
