@@ -80,13 +80,16 @@ def resolve_plan(graph: nx.DiGraph, plan_or_goal, start_place: str) -> list[Trip
 def run_mission(world, graph: nx.DiGraph, plan, *, start_place: str, memory: LandmarkMemory | None = None,
                 on_event: OnEvent | None = None, should_stop: Callable[[], bool] | None = None,
                 weights=None, replan: bool = True, max_steps: int | None = None,
-                start_pose=None, pd: PlaceDetector | None = None, map_prior: bool = False) -> MissionResult:
+                start_pose=None, pd: PlaceDetector | None = None, map_prior: bool = False,
+                picture_sides: dict[str, int] | None = None) -> MissionResult:
     """Execute ``plan`` (triplets, or a goal place: planned with fewest activations) by vision.
 
     ``start_pose`` (x, y, yaw), if given, puts the robot there first; otherwise it starts where it
     stands (a REPL session goes on from the last mission).  ``memory`` defaults to a guided tour of
     this World (made once per World).  ``weights``: folder of behavior weight files (default shipped).
     ``map_prior=True``: the executor also uses the graph's lengths and positions (not perception alone).
+    ``picture_sides``: which side of its door each office picture hangs (default: what a guided tour
+    of this World says, :func:`sim.tour.picture_sides`; ``{}``: nothing known, as after exploring).
     """
     from agent.executor import Executor
     from sim.body import SimBody
@@ -96,10 +99,12 @@ def run_mission(world, graph: nx.DiGraph, plan, *, start_place: str, memory: Lan
         world.reset_robot(*start_pose)
     mem = memory if memory is not None else _memory_for(world, graph)
     body = SimBody(world)
-    from sim.tour import picture_sides
+    if picture_sides is None:
+        from sim.tour import picture_sides as tour_sides
+        picture_sides = tour_sides(world.plan)
     ex = Executor(body, graph, mem, weights=weights, pd=pd or place_detector(), on_event=on_event,
                   should_stop=should_stop, replan=replan, max_steps=max_steps,
-                  picture_sides=picture_sides(world.plan), map_prior=map_prior)
+                  picture_sides=picture_sides, map_prior=map_prior)
     res = ex.run(triplets, start_place)
     res.trajectory = body.true_trajectory()
     res.true_place = true_place(world.plan, graph, body.true_pose())

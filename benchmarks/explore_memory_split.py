@@ -1,13 +1,17 @@
 """Why missions on a learned graph fail: the graph or the memory?  Explore one building, then run the
-same missions three ways: on the learned graph with the memory exploration wrote, on the learned graph
+same missions four ways: on the learned graph with the memory exploration wrote, on the learned graph
 with the guided tour's memory renamed to the explorer's picture names (each ``L<n>`` gets the tour's
-keys of the place the scorer matched it to), and on the ground truth with the tour's memory.
+keys of the place the scorer matched it to), and on the ground truth with the tour's memory, with and
+without the tour's word on which side of its door each picture hangs (``picture_sides``, which a
+learned graph lacks).
 
     python benchmarks/explore_memory_split.py --seed 1000003 [--missions 10] [--offices 8]
 
 Start and goal offices and start poses are drawn as in ``benchmarks/explore_buildings.py --missions``
 (the first K of its missions).  Session 19, 1000003 (precision 100%, recall 96%): 8, 8 and 10 of 10,
-so there the memory is not what fails.  One core; minutes.
+so there the memory is not what fails; session 20 (the same scores): 8 and 8 on the learned graph,
+10 and 10 on the ground truth with and without picture sides, so they are not what fails either.
+One core; minutes.
 """
 from __future__ import annotations
 
@@ -54,7 +58,8 @@ def main(argv=None) -> int:
     inverse = learned_offices(s)
     rng = np.random.default_rng([args.seed, 0xE7])
     offices = [x.id for x in plan.offices]
-    out = {"truth": 0, "learned, explored memory": 0, "learned, tour memory renamed": 0, "unplannable": 0}
+    out = {"truth": 0, "truth, no picture sides": 0, "learned, explored memory": 0,
+           "learned, tour memory renamed": 0, "unplannable": 0}
     world = World(plan)
     try:
         tour = build_memory(world, truth)
@@ -63,6 +68,8 @@ def main(argv=None) -> int:
             a, b = (str(x) for x in rng.choice(offices, size=2, replace=False))
             pose = office_start_pose(plan, a, args.seed * 1000 + m)
             out["truth"] += int(run_mission(world, truth, b, start_place=a, memory=tour, start_pose=pose).success)
+            out["truth, no picture sides"] += int(run_mission(world, truth, b, start_place=a, memory=tour,
+                                                              start_pose=pose, picture_sides={}).success)
             if a not in inverse or b not in inverse:
                 out["unplannable"] += 1
                 continue

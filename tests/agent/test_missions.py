@@ -83,6 +83,28 @@ def test_an_empty_plan_is_already_there(building):
     assert r.success and r.steps == 0 and r.true_place == "O1"
 
 
+def test_picture_sides_come_from_the_tour_unless_given(building, monkeypatch):
+    """The executor is told on which side of its door each picture hangs by a tour of this World, or
+    by the caller (``{}``: nothing known, as on a learned graph)."""
+    import agent.executor
+    from sim.tour import picture_sides
+    from sim.world import World
+    seen = []
+
+    class Spy(agent.executor.Executor):
+        def __init__(self, *args, **kw):
+            seen.append(kw["picture_sides"])
+            super().__init__(*args, **kw)
+
+    monkeypatch.setattr(agent.executor, "Executor", Spy)
+    plan, g = building
+    with World(plan) as world:
+        world.reset_robot(*plan.offices[0].rect.center, 0.0)
+        run_mission(world, g, [], start_place="O1")
+        run_mission(world, g, [], start_place="O1", picture_sides={})
+    assert seen == [picture_sides(plan), {}] and seen[0]
+
+
 def test_mission_jobs_are_deterministic_and_between_two_offices():
     a, b = mission_jobs(2, 3, 0, 8), mission_jobs(2, 3, 0, 8)
     assert a == b and mission_jobs(2, 3, 1, 8) != a
