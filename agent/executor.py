@@ -299,23 +299,44 @@ def wrong_ways(graph: nx.DiGraph, office: str | None, start: str) -> list[str]:
     return [v for _, v, b in graph.out_edges(office, data="behavior") if FAMILY_OF.get(b) == "oo" and v != start]
 
 
-def twin(graph: nx.DiGraph, node: str) -> str | None:
-    """The same entrance for travel the other way along its corridor (same corridor and doors, the
-    other direction), or None (not an entrance, or a graph without corridors, e.g. a learned one)."""
+def twin(graph: nx.DiGraph, node: str, office: str | None = None) -> str | None:
+    """The same entrance for travel the other way along its corridor (where ``office``, if given, an
+    office node or its picture's name, is entered from the other side), or None (not an entrance, or
+    no such place).  On the ground truth: the point of the same corridor and doors, the other
+    direction.  On a learned graph (doors a dict office -> side, no corridors): a point that has the
+    node's offices on the other side, the most of them first, then the fewest other doors (a facing
+    pair learned as one point one way may have been learned as two the other), and none on the same
+    side."""
     a = graph.nodes[node]
-    doors = set(a.get("doors") or [])
-    if a.get("kind") != "point" or not doors or a.get("corridor") is None:
+    doors = a.get("doors") or []
+    if a.get("kind") != "point" or not doors:
         return None
-    return next((n for n, b in graph.nodes(data=True)
-                 if b.get("kind") == "point" and b.get("corridor") == a["corridor"]
-                 and b.get("direction") != a.get("direction") and set(b.get("doors") or []) == doors), None)
+    if a.get("corridor") is not None:
+        return next((n for n, b in graph.nodes(data=True)
+                     if b.get("kind") == "point" and b.get("corridor") == a["corridor"]
+                     and b.get("direction") != a.get("direction") and set(b.get("doors") or []) == set(doors)), None)
+    if office is not None and office not in doors:
+        office = (graph.nodes[office].get("landmark") if office in graph else None) or office   # by its picture
+    if not isinstance(doors, dict) or (office is not None and office not in doors):
+        return None
+    other = {"left": "right", "right": "left"}
+    found = []
+    for n, b in graph.nodes(data=True):
+        theirs = b.get("doors")
+        if n == node or b.get("kind") != "point" or not isinstance(theirs, dict):
+            continue
+        flipped = sum(theirs.get(o) == other.get(side) for o, side in doors.items())
+        if (flipped and not any(theirs.get(o) == side for o, side in doors.items())
+                and (office is None or theirs.get(office) == other.get(doors[office]))):
+            found.append((-flipped, len(theirs), n))
+    return min(found)[2] if found else None
 
 
-def run_back_to(graph: nx.DiGraph, node: str) -> list[Triplet] | None:
+def run_back_to(graph: nx.DiGraph, node: str, office: str | None = None) -> list[Triplet] | None:
     """After overshooting entrance ``node`` to the corridor's end and turning round there: the cf run
     from the first place of the other direction to ``node``'s twin (a one-triplet ``<T | cf | T>``
     when the twin is that first place itself), or None when it has no twin."""
-    back = twin(graph, node)
+    back = twin(graph, node, office)
     if back is None:
         return None
     path = [*reversed(cf_chain(graph, back, back=True)), back]
@@ -446,7 +467,7 @@ class Executor:
         if not todo or todo[0][0][0] != target or FAMILY_OF[todo[0][0][1]] != "io":
             return None
         office = todo[0][0][2]
-        run = run_back_to(self.graph, target)
+        run = run_back_to(self.graph, target, office)
         if run is None or not self.graph.has_edge(run[-1][2], office):
             return None
         enter = (run[-1][2], self.graph.edges[run[-1][2], office]["behavior"], office)

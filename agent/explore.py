@@ -157,6 +157,11 @@ REDO_TRIES = 1
 # (benchmarks/explore_buildings.py prints both, "before_cut").  Cutting door points that oo led to as
 # well gave 72.8% / 62.2% there but took the way out of an office that exploration had found.
 CUT_DOORLESS = True
+# The executor's overshoot recovery (drove past a door to the corridor's end: turn round, cf back to the
+# door's twin, the same doors the other way) also works on learned graphs (agent.executor.twin).  Off
+# while exploring: there the explorer relocalises by itself.  On, the 20 eval buildings gave precision
+# 87.3 -> 86.9%, recall 75.8 -> 74.8% (1000014 no longer stopped lost); off, exploring is as before.
+OVERSHOOT = False
 # Two door points followed by one (GraphRecorder's ``merge_doors``).  The first explorer merged them,
 # taking one for a picture written twice, but the point they are followed by is named by lmpd: a
 # picture taken for another of like colours then merged two real door points, the merge moved their
@@ -747,7 +752,7 @@ class Explorer:
             g.remove_edge(here, target)
         g.add_edge(here, target, behavior=behavior)
         ex = Executor(body or self.body, g, self.memory, weights=self.weights, pd=self.pd, replan=False,
-                      should_stop=self.should_stop)
+                      should_stop=self.should_stop, overshoot=OVERSHOOT)
         res = ex.run([(here, behavior, target)], here)
         self.steps += res.steps
         return bool(res.activations and res.activations[-1].ok)
@@ -949,7 +954,7 @@ class Explorer:
 
     def _navigate(self, here: str, plan: list) -> str | None:
         ex = Executor(self.body, self.rec.graph, self.memory, weights=self.weights, pd=self.pd,
-                      should_stop=self.should_stop)
+                      should_stop=self.should_stop, overshoot=OVERSHOOT)
         res = ex.run(plan, here)
         self.steps += res.steps
         self.activations += len(res.activations)

@@ -376,8 +376,30 @@ def test_the_way_back_to_an_entrance_driven_past_runs_to_its_twin():
     assert corridor_end(_one_corridor("hall"), "E1r") == "hall"
     assert run_back_to(g, "E2r") == [("E2l", "cf", "E2l")]
     assert run_back_to(g, "E1r") == [("E2l", "cf", "E1l")]
-    g.nodes["E1r"].pop("corridor")             # a learned graph: no corridors, no twins
+    g.nodes["E1r"].pop("corridor")             # doors listed but no corridor: nothing to match
     assert run_back_to(g, "E1r") is None
+
+
+def test_on_a_learned_graph_the_twin_has_the_same_doors_on_the_other_side():
+    """A learned graph has no corridors: the twin is the point with the entrance's offices on the other
+    side, none on the same side; a facing pair learned as one point (B) one way and two (A, C) the
+    other has a twin for each office."""
+    import networkx as nx
+
+    from agent.executor import run_back_to, twin
+    g = nx.DiGraph()
+    for n, doors in (("A", {"L1": "right"}), ("B", {"L1": "left", "L2": "right"}), ("C", {"L2": "left"}),
+                     ("D", {"L3": "left"}), ("E", {"L1": "right", "L2": "right"}), ("S", {})):
+        g.add_node(n, kind="point", doors=doors)
+    g.add_edge("S", "A", behavior="cf")
+    g.add_edge("B", "C", behavior="cf")
+    g.add_node("office-L2", kind="office", landmark="L2")
+    assert twin(g, "A") == "B" and twin(g, "C") == "B"
+    assert twin(g, "B", "L1") == "A" and twin(g, "B", "L2") == "C" and twin(g, "B", "office-L2") == "C"
+    assert twin(g, "D") is None and twin(g, "S") is None and twin(g, "B", "L3") is None
+    assert "E" not in {twin(g, n) for n in "ABC"}       # L1 on the right but L2 too: not the other side
+    assert run_back_to(g, "B", "L1") == [("S", "cf", "A")]
+    assert run_back_to(g, "A") == [("B", "cf", "B")]
 
 
 def test_a_cf_stuck_at_the_dead_end_or_in_the_hall_past_its_target_drove_past_it():
