@@ -111,6 +111,16 @@ class GraphRecorder:
         self._doors[(office, side)] = node
         return node
 
+    def _start_and_door(self, a: str, b: str) -> bool:
+        """One of ``a``, ``b`` is a corridor start (a point without doors: where a ch or cc ends,
+        before the corridor's first door) and the other a door point: never one place, whatever the
+        determinism says (a wrong cf predecessor of a door merged two of a hall's exits into it on
+        eval building 1000001)."""
+        pa, pb = (self.graph.nodes[n] for n in (a, b))
+        if pa.get("kind") != "point" or pb.get("kind") != "point":
+            return False
+        return bool(pa.get("doors")) != bool(pb.get("doors"))
+
     def _named(self, node: str) -> bool:
         a = self.graph.nodes[node]
         return (any(a.get(k) is not None for k in ("place", "landmark"))
@@ -132,11 +142,13 @@ class GraphRecorder:
         if behavior == "cf":                       # one cf predecessor per decision point
             for w, _, b in list(self.graph.in_edges(v, data="behavior")):
                 if b == "cf" and w != u:
-                    if not self._named(u):
+                    if self._start_and_door(u, w):
+                        pass                       # never one place: a conflict (one of the two is wrong)
+                    elif not self._named(u):
                         self.merge(w, u)
                         return self.resolve(v)
-                    if not self._named(w) or (self.merge_doors and self.graph.nodes[u].get("doors")
-                                                and self.graph.nodes[w].get("doors")):
+                    elif not self._named(w) or (self.merge_doors and self.graph.nodes[u].get("doors")
+                                                  and self.graph.nodes[w].get("doors")):
                         self.merge(u, w)
                         return self.resolve(v)
                     self.conflicts.append(f"{v} follows both {w} and {u} along the corridor")

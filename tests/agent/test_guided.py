@@ -89,6 +89,23 @@ def test_two_named_door_points_before_one_merge_only_when_asked(merge_doors):
         assert rec.conflicts == [f"{v} follows both {p} and {q} along the corridor"]
 
 
+def test_a_corridor_start_is_never_merged_into_a_door_point():
+    """A hall exit's corridor start whose cf ends at a door that already follows another door point
+    (maybe a wrong edge) stays a start of its own: a conflict, not the hall's exit leading to a door."""
+    rec = GraphRecorder()
+    d5, d3 = rec.door({"L5": "left"}), rec.door({"L3": "left"})
+    rec.add(d5, "cf", d3)
+    hall = rec.place("L2", "hall", landmark="L2")
+    start = rec.add(hall, "chs", rec.anonymous("point", "start"))
+    rec.add(start, "cf", d3)
+    assert rec.resolve(start) == start and rec.graph.has_edge(start, d3) and rec.graph.has_edge(d5, d3)
+    assert rec.graph.edges[hall, start]["behavior"] == "chs"
+    assert rec.conflicts == [f"{d3} follows both {d5} and {start} along the corridor"]
+    other = rec.add(rec.place("L9", "hall", landmark="L9"), "chr", rec.anonymous("point", "start"))
+    rec.add(other, "cf", d3)                  # a second exit's start: the same start, by determinism
+    assert rec.resolve(other) == start
+
+
 @pytest.mark.parametrize("bad, why", [
     ("you are in office 1\nfly to the moon", "cannot parse"),
     ("leave the office to the right", "starts by naming"),
