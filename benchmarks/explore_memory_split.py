@@ -11,6 +11,8 @@ Start and goal offices and start poses are drawn as in ``benchmarks/explore_buil
 (the first K of its missions).  Session 19, 1000003 (precision 100%, recall 96%): 8, 8 and 10 of 10,
 so there the memory is not what fails; session 20 (the same scores): 8 and 8 on the learned graph,
 10 and 10 on the ground truth with and without picture sides, so they are not what fails either.
+Session 21 (the executor's recovery after driving past a door now works on learned graphs too):
+10, 10, 10 and 10 of 10.
 One core; minutes.
 """
 from __future__ import annotations
