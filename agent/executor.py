@@ -320,14 +320,17 @@ def twin(graph: nx.DiGraph, node: str, office: str | None = None) -> str | None:
     if not isinstance(doors, dict) or (office is not None and office not in doors):
         return None
     other = {"left": "right", "right": "left"}
+    want = {o: other[side] for o, side in doors.items() if side in other}      # each office the other way
+    if not want or (office is not None and office not in want):
+        return None
     found = []
     for n, b in graph.nodes(data=True):
         theirs = b.get("doors")
         if n == node or b.get("kind") != "point" or not isinstance(theirs, dict):
             continue
-        flipped = sum(theirs.get(o) == other.get(side) for o, side in doors.items())
+        flipped = sum(theirs.get(o) == side for o, side in want.items())
         if (flipped and not any(theirs.get(o) == side for o, side in doors.items())
-                and (office is None or theirs.get(office) == other.get(doors[office]))):
+                and (office is None or theirs.get(office) == want[office])):
             found.append((-flipped, len(theirs), n))
     return min(found)[2] if found else None
 

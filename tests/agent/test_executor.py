@@ -400,6 +400,8 @@ def test_on_a_learned_graph_the_twin_has_the_same_doors_on_the_other_side():
     assert "E" not in {twin(g, n) for n in "ABC"}       # L1 on the right but L2 too: not the other side
     assert run_back_to(g, "B", "L1") == [("S", "cf", "A")]
     assert run_back_to(g, "A") == [("B", "cf", "B")]
+    g.add_node("F", kind="point", doors={"L4": "up"})      # a side that is neither: no twin, no error
+    assert twin(g, "F") is None and twin(g, "F", "L4") is None
 
 
 def test_a_cf_stuck_at_the_dead_end_or_in_the_hall_past_its_target_drove_past_it():
