@@ -121,6 +121,10 @@ class GraphRecorder:
             return False
         return bool(pa.get("doors")) != bool(pb.get("doors"))
 
+    def _cf_from_others(self, node: str, u: str) -> bool:
+        """Whether a cf from a place other than ``u`` leads to ``node``."""
+        return any(b == "cf" and w != u for w, _, b in self.graph.in_edges(node, data="behavior"))
+
     def _named(self, node: str) -> bool:
         a = self.graph.nodes[node]
         return (any(a.get(k) is not None for k in ("place", "landmark"))
@@ -138,7 +142,9 @@ class GraphRecorder:
                     self.merge(v, w)
                     return self.resolve(v)
                 self.conflicts.append(f"{u} {behavior} leads to both {w} and {v}")
-                return v
+                if not (behavior == "cf" and self._cf_from_others(w, u) and not self._cf_from_others(v, u)):
+                    return v
+                self.graph.remove_edge(u, w)       # w follows another point already, v none: u leads to v
         if behavior == "cf":                       # one cf predecessor per decision point
             for w, _, b in list(self.graph.in_edges(v, data="behavior")):
                 if b == "cf" and w != u:

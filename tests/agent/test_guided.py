@@ -106,6 +106,22 @@ def test_a_corridor_start_is_never_merged_into_a_door_point():
     assert rec.resolve(other) == start
 
 
+def test_a_cf_end_that_another_point_leads_to_gives_way_to_one_that_none_does():
+    """Two ends of one (place, cf): the first kept, unless another point's cf already leads to it and
+    none leads to the second (one cf predecessor per decision point breaks either way otherwise)."""
+    rec = GraphRecorder()
+    x, p, w = rec.door({"L4": "right"}), rec.door({"L3": "right"}), rec.door({"L5": "right"})
+    rec.add(x, "cf", w)
+    rec.add(p, "cf", w)                        # w follows both x and p
+    v = rec.place("L10", "hall", landmark="L10")
+    rec.add(p, "cf", v)
+    assert rec.graph.has_edge(p, v) and not rec.graph.has_edge(p, w) and rec.graph.has_edge(x, w)
+    q = rec.place("L11", "hall", landmark="L11")
+    rec.add(x, "cf", q)                        # w follows x alone: the first end stays
+    assert rec.graph.has_edge(x, w) and not rec.graph.has_edge(x, q)
+    assert sum("leads to both" in c for c in rec.conflicts) == 2
+
+
 @pytest.mark.parametrize("bad, why", [
     ("you are in office 1\nfly to the moon", "cannot parse"),
     ("leave the office to the right", "starts by naming"),
