@@ -52,6 +52,9 @@ class GraphRecorder:
     landmark); a door decision point by the ``(office, side)`` pairs seen there (facing doors share
     one); picture-less nodes (corridor starts, unnamed arrivals) are merged when the graph's
     determinism says they are one place: one successor per (node, behavior), one ``cf`` predecessor.
+    Named places that break it are conflicts (listed; the first record stays, except a cf end that
+    another point's cf already leads to, which gives way to one that none does); a corridor start is
+    never merged into a door point.
     """
     graph: nx.DiGraph = field(default_factory=nx.DiGraph)
     conflicts: list[str] = field(default_factory=list)
