@@ -317,7 +317,7 @@ def twin(graph: nx.DiGraph, node: str, office: str | None = None) -> str | None:
                      and b.get("direction") != a.get("direction") and set(b.get("doors") or []) == set(doors)), None)
     if office is not None and office not in doors:
         office = (graph.nodes[office].get("landmark") if office in graph else None) or office   # by its picture
-    if not isinstance(doors, dict) or (office is not None and office not in doors):
+    if not isinstance(doors, dict):
         return None
     other = {"left": "right", "right": "left"}
     want = {o: other[side] for o, side in doors.items() if side in other}      # each office the other way
