@@ -162,6 +162,19 @@ CUT_DOORLESS = True
 # while exploring: there the explorer relocalises by itself.  On, the 20 eval buildings gave precision
 # 87.3 -> 86.9%, recall 75.8 -> 74.8% (1000014 no longer stopped lost); off, exploring is as before.
 OVERSHOOT = False
+# Lost inside a hall (Explorer._leave_hall).  A robot lost after a failed ch stands anywhere in the hall,
+# often in a corner, and the picture in view there is seldom the far picture of the mouth nearest it:
+# val 500000-500005, relocalisations that ended in a hall were right 5 times of 26, nearly all
+# started inside the hall (pd said hall within 3-4 steps).  pd says hall at every pose in a hall, so
+# it cannot show the way out; the cf net, turning round where it stalls, drives out into a corridor
+# from 27 of 30 random hall poses within 300 steps (median 156).  A lost cf that meets a steady hall
+# within INSIDE_HALL_STEPS steps leaves the hall that way instead, and relocalises in the corridor.
+LEAVE_HALL = True
+INSIDE_HALL_STEPS = 10
+LEAVE_HALL_STEPS = 400
+LEAVE_HALL_ON_M = 1.0               # on into the corridor once pd says corridor steadily
+LEAVE_HALL_RUN = 8                  # steps in a row of pd corridor with progress: out of the hall
+LEAVE_HALL_TRIES = 3                # per relocalisation (they do not count as its attempts)
 # Two door points followed by one (GraphRecorder's ``merge_doors``).  The first explorer merged them,
 # taking one for a picture written twice, but the point they are followed by is named by lmpd: a
 # picture taken for another of like colours then merged two real door points, the merge moved their
@@ -988,13 +1001,20 @@ class Explorer:
 
     def _relocalise(self) -> str | None:
         """Lost: follow the corridor (turning round at dead ends) until a picture says where we are."""
-        for attempt in range(4):
+        attempt, left = 0, 0
+        while attempt < 4:
             if self._spent():
                 return None
             if self.pd.predict(self.body.observe().gray) == "office":     # in a room: out first
                 self._execute("?office", "oor", "?door", "point")
             end = self._open_cf(lost=True)
             self.activations += 1
+            if LEAVE_HALL and end.kind == "hall" and end.steps < INSIDE_HALL_STEPS and left < LEAVE_HALL_TRIES:
+                left += 1                            # not an attempt: the next one starts in a corridor
+                ok = self._leave_hall()
+                self.on_event(ExploreEvent("left hall", self.activations, ok=ok))
+                continue
+            attempt += 1
             if end.kind in ("door", "ahead") or (end.kind == "hall" and end.sightings):
                 node = self._node_of(end)
                 self.on_event(ExploreEvent("relocalised", self.activations, place=node, detail=end.kind))
@@ -1005,6 +1025,31 @@ class Explorer:
             else:
                 self._turn_round()
         return None
+
+    def _leave_hall(self) -> bool:
+        """Lost inside a hall: drive the cf net until pd says corridor steadily while the robot makes
+        progress and then goes on LEAVE_HALL_ON_M without hitting a wall (near a wall or a corner pd
+        says corridor too), turning round where it stalls (see LEAVE_HALL).  False: still in the hall."""
+        beh = self._behavior("cf")
+        still, prev, run = 0, None, 0
+        for _ in range(LEAVE_HALL_STEPS):
+            obs = self.body.observe()
+            corridor = self.pd.predict(obs.gray) == "corridor"
+            vx, vy, om = beh.act(obs.gray)
+            fb = self.body.act(vx, vy, om)
+            self.steps += 1
+            small = obs.gray[::4, ::4].astype(np.int16)
+            changed = prev is None or float(np.abs(small - prev).mean()) >= IMAGE_STILL
+            prev = small
+            moving = changed and not fb.collided
+            run = run + 1 if corridor and moving else 0
+            if run >= LEAVE_HALL_RUN and self._cf_on(beh, LEAVE_HALL_ON_M) >= LEAVE_HALL_ON_M - 0.05:
+                return True                      # on into the corridor without hitting a wall
+            still = 0 if moving and run < LEAVE_HALL_RUN else still + 1
+            if still >= NO_PROGRESS_STEPS or run >= LEAVE_HALL_RUN:
+                self._turn_round()
+                beh, still, prev, run = self._behavior("cf"), 0, None, 0
+        return False
 
     def _one_door(self, node: str) -> tuple[str, str] | None:
         """The (office key, side) of door point ``node`` when it has exactly one door, else None."""

@@ -544,3 +544,55 @@ def test_the_belief_benchmark_sorts_recorded_edges_by_cause():
     assert mod.classify(truth, match, ("h", "chl", "d"), "H", "D") == "right"       # ch + cf as one
     assert mod.classify(truth, match, ("x", "cf", "b"), "A", "B") == "unmatched"
 
+
+
+def test_a_robot_lost_inside_a_hall_leaves_it_before_relocalising():
+    """A lost cf that meets a steady hall at once started inside the hall, where the picture in view
+    seldom names the nearest mouth: the robot leaves the hall first and relocalises in the corridor;
+    a hall reached from a corridor is still named.  Leaving does not use up the attempts."""
+    from agent.explore import CfEnd, INSIDE_HALL_STEPS, LEAVE_HALL_TRIES, Sighting
+
+    def relocalise(ends):
+        ex = Explorer(_LogBody())
+        it = iter(ends)
+        ex._open_cf = lambda ignore=frozenset(), lost=False: next(it)
+        ex.pd.predict = lambda gray: "corridor"
+        left = []
+        ex._leave_hall = lambda: left.append(1) or True
+        ex._node_of = lambda end: {"door": "door-L2-left", "hall": "L7"}[end.kind]
+        return ex._relocalise(), len(left)
+
+    hall = CfEnd("hall", [Sighting("hall", [(RGB, 30)], Counter({"L7": 3}))], 3)
+    door = CfEnd("door", [Sighting("left", [(RGB, 30)], Counter({"L2": 3}))], 40)
+    assert relocalise([hall, door]) == ("door-L2-left", 1)
+    far = CfEnd("hall", hall.sightings, INSIDE_HALL_STEPS + 5)
+    assert relocalise([far]) == ("L7", 0)
+    dead = CfEnd("dead end", [], 30)
+    ends = [hall] * LEAVE_HALL_TRIES + [dead] * 3 + [door]
+    assert relocalise(ends) == ("door-L2-left", LEAVE_HALL_TRIES)
+    assert relocalise([hall] * (LEAVE_HALL_TRIES + 1)) == ("L7", LEAVE_HALL_TRIES)
+
+
+def test_leaving_a_hall_from_its_corners_ends_in_a_corridor():
+    """From each corner of a hall, facing into it (where failed ch runs left the robot), the cf net
+    turning round where it stalls drives out into a corridor (pd says corridor near walls too, so
+    it must go on without hitting one)."""
+    import math
+    import torch
+    from sim.body import SimBody
+    from sim.floorplan import HALL_HALF, generate
+    from sim.world import World
+    torch.set_num_threads(1)
+    plan = generate(500000, 8)
+    (hall,) = plan.halls
+    (cx, cy), c = hall.rect.center, HALL_HALF - 0.5
+    world = World(plan)
+    try:
+        for sx, sy in ((1, 1), (-1, -1)):
+            world.reset_robot(cx + sx * c, cy + sy * c, math.atan2(sy, sx))
+            ex = Explorer(SimBody(world))
+            assert ex._leave_hall()
+            x, y, _ = world.pose()
+            assert plan.place_type_at(x, y) == "corridor", (sx, sy)
+    finally:
+        world.close()
