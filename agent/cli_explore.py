@@ -170,6 +170,8 @@ def _print_event(e) -> None:
         print(f"  {e.index:4d} {e.kind} {e.place or ''} {e.detail}", flush=True)
     elif e.kind == "wrote":
         print(f"  {e.index:4d} wrote {e.place}", flush=True)
+    elif e.kind == "left hall":
+        print(f"  {e.index:4d} lost inside a hall: {'left it' if e.ok else 'still in it'} by cf", flush=True)
     elif e.kind == "surveyed":
         print(f"  {e.index:4d} hall mouth {e.place}: exits {e.detail}", flush=True)
     elif e.kind == "dropped":

@@ -375,7 +375,8 @@ def _recognised(votes: Counter, need: int = NAME_VOTES) -> str | None:
 class ExploreEvent:
     """One report of a running exploration: "activation" (a tried behavior and what it recorded),
     "wrote" (a new picture ``place`` written from views taken at the robot's steps ``frames``),
-    "navigate" (a plan run with the executor), "lost" / "relocalised", "surveyed" (a new hall mouth's
+    "navigate" (a plan run with the executor), "lost" / "relocalised", "left hall" (lost inside a hall,
+    ``_leave_hall``; ``ok``: out in a corridor), "surveyed" (a new hall mouth's
     exits, ``detail``), "start picture" (``place``: where looking for the start office's picture
     ended; ``ok``: it was found), "dropped" (``triplet``: an edge a plan failed over, to be tried
     again), "cut" (``place``: a door point without an office, cut out at the end), "merged"
