@@ -167,8 +167,9 @@ OVERSHOOT = False
 # val 500000-500005, relocalisations that ended in a hall were right 5 times of 26, nearly all
 # started inside the hall (pd said hall within 3-4 steps).  pd says hall at every pose in a hall, so
 # it cannot show the way out; the cf net, turning round where it stalls, drives out into a corridor
-# from 27 of 30 random hall poses within 300 steps (median 156).  A lost cf that meets a steady hall
-# within INSIDE_HALL_STEPS steps leaves the hall that way instead, and relocalises in the corridor.
+# from 55 of 60 random hall poses (median 140 control steps; python benchmarks/leave_hall.py).  A lost
+# cf that meets a steady hall within INSIDE_HALL_STEPS steps leaves the hall that way instead, and
+# relocalises in the corridor.
 LEAVE_HALL = True
 INSIDE_HALL_STEPS = 10
 LEAVE_HALL_STEPS = 400

@@ -6,8 +6,8 @@ buildings, how often the robot ends in a corridor, and in how many control steps
 Each pose is uniform in the hall (0.4 m from its walls) with a uniform heading, as a failed ch leaves
 the robot; "out" means the simulator puts the final pose in a corridor.  pd says hall at every pose
 inside a hall (val 500000-500005, 12 poses x 12 headings each: 864 of 864), so it cannot show the way
-out; the cf net does, turning round where it stalls.  Session 22, 6 val buildings x 10 poses: see the
-README ("Relocalising inside a hall").  One core; a few minutes.
+out; the cf net does, turning round where it stalls.  Session 22, the defaults: out in a corridor
+from 55 of 60 poses, median 140 control steps, max 382.  One core; about a minute.
 """
 from __future__ import annotations
 

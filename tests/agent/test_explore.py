@@ -545,7 +545,6 @@ def test_the_belief_benchmark_sorts_recorded_edges_by_cause():
     assert mod.classify(truth, match, ("x", "cf", "b"), "A", "B") == "unmatched"
 
 
-
 def test_a_robot_lost_inside_a_hall_leaves_it_before_relocalising():
     """A lost cf that meets a steady hall at once started inside the hall, where the picture in view
     seldom names the nearest mouth: the robot leaves the hall first and relocalises in the corridor;
