@@ -202,6 +202,14 @@ def last_omega(odo: Odometry) -> float:
     return odo.last[2]
 
 
+def image_changed(gray: np.ndarray, prev: np.ndarray | None) -> tuple[bool, np.ndarray]:
+    """Whether the frame ``gray`` differs from the previous one (``prev``, as returned last time; None:
+    the first frame) by at least IMAGE_STILL, and what to pass as ``prev`` next: the one test of
+    "stuck" shared by the executor and the explorer."""
+    small = gray[::4, ::4].astype(np.int16)
+    return prev is None or float(np.abs(small - prev).mean()) >= IMAGE_STILL, small
+
+
 def marks(graph: nx.DiGraph, node: str) -> set[str]:
     """Memory places whose pictures mark graph place ``node`` (entrances: the offices behind their doors)."""
     a = graph.nodes[node]
@@ -563,9 +571,7 @@ class Executor:
             fb = self.body.act(vx, vy, om)
             odo.add(vx, vy, om)
             obs = self.body.observe()
-            small = obs.gray[::4, ::4].astype(np.int16)
-            changed = prev is None or float(np.abs(small - prev).mean()) >= IMAGE_STILL
-            prev = small
+            changed, prev = image_changed(obs.gray, prev)
             still = 0 if changed else still + 1
             bumps = bumps + 1 if fb.collided else 0
             if still >= NO_PROGRESS_STEPS or bumps >= BUMP_STEPS:

@@ -64,7 +64,7 @@ from typing import Callable
 import networkx as nx
 import numpy as np
 
-from agent.executor import CF_EDGE_AFTER_M, Executor
+from agent.executor import CF_EDGE_AFTER_M, Executor, image_changed
 from agent.ground_truth import MERGE_DISTANCE
 from agent.guided import GraphRecorder
 from agent.observation import Body, Observation
@@ -81,7 +81,6 @@ AHEAD_FRAMES = 8                    # ... tracked this long, growing from half t
 PD_WINDOW, PD_NEED = 5, 4
 CF_LIMIT = 350                      # control steps of one open-ended cf
 NO_PROGRESS_STEPS = 25
-IMAGE_STILL = 1.5
 WRITE_VIEWS = 4                     # views of a new picture written to the memory
 NAME_VOTES = 2                      # views that must name a known picture (see _recognised)
 TRIES = 2
@@ -570,9 +569,7 @@ class Explorer:
             fb = self.body.act(vx, vy, om)
             metres += math.hypot(vx, vy) * CONTROL_DT
             self.steps += 1
-            small = obs.gray[::4, ::4].astype(np.int16)
-            changed = prev is None or float(np.abs(small - prev).mean()) >= IMAGE_STILL
-            prev = small
+            changed, prev = image_changed(obs.gray, prev)
             still = 0 if (changed and not fb.collided) else still + 1
             if still >= NO_PROGRESS_STEPS:
                 return CfEnd("dead end", [], k, metres)
@@ -1040,9 +1037,7 @@ class Explorer:
             vx, vy, om = beh.act(obs.gray)
             fb = self.body.act(vx, vy, om)
             self.steps += 1
-            small = obs.gray[::4, ::4].astype(np.int16)
-            changed = prev is None or float(np.abs(small - prev).mean()) >= IMAGE_STILL
-            prev = small
+            changed, prev = image_changed(obs.gray, prev)
             moving = changed and not fb.collided
             run = run + 1 if corridor and moving else 0
             if run >= LEAVE_HALL_RUN and self._cf_on(beh, LEAVE_HALL_ON_M) >= LEAVE_HALL_ON_M - 0.05:
