@@ -1042,7 +1042,7 @@ class Explorer:
             run = run + 1 if corridor and moving else 0
             if run >= LEAVE_HALL_RUN and self._cf_on(beh, LEAVE_HALL_ON_M) >= LEAVE_HALL_ON_M - 0.05:
                 return True                      # on into the corridor without hitting a wall
-            still = 0 if moving and run < LEAVE_HALL_RUN else still + 1
+            still = 0 if moving else still + 1
             if still >= NO_PROGRESS_STEPS or run >= LEAVE_HALL_RUN:
                 self._turn_round()
                 beh, still, prev, run = self._behavior("cf"), 0, None, 0
