@@ -8,7 +8,8 @@ recall against the ground truth, activations, simulated control steps and wall t
 ``--missions K``: K missions between random offices (same start poses for both) run with the vision
 executor on the learned graph + the memory exploration wrote, and on the ground-truth graph + a
 guided-tour memory; success is the true place at the end (the office the robot really stands in).
-The summary's ``before_cut`` scores the same explorations before door points without an office were
+The summary's ``cf_by_picture_gap`` counts the cf edges between successive office entrances found
+and true, by how far apart their doors' pictures hang (:func:`cf_by_picture_gap`).  The summary's ``before_cut`` scores the same explorations before door points without an office were
 cut out of the graphs (``agent.explore.CUT_DOORLESS``; the robot's path does not depend on it).
 One core (torch threads 1); this takes minutes per building.
 """
@@ -69,6 +70,30 @@ def _missions(score: dict, k: int, seed: int) -> dict:
     return out
 
 
+GAP_CLASSES = ("inverted", "under 0.7 m", "under 1.5 m", "1.5 m or more")
+
+
+def cf_by_picture_gap(plan, truth, missing_edges: list[str]) -> dict[str, list[int]]:
+    """The ground truth's cf edges from one office entrance to the next, by how far apart along the
+    travel their doors' pictures hang (a picture hangs 0.85 m before or past its door, so two doors on
+    opposite walls 1 m apart can show their pictures in the other order: "inverted"); each class gives
+    [found, true].  Exploration orders door points by pictures, the ground truth by doors."""
+    axis = {c.id: c.axis for c in plan.corridors}
+    where = {lm.place: (lm.x, lm.y) for lm in plan.landmarks}
+    missing = {tuple(t.split()) for t in missing_edges}
+    out = {k: [0, 0] for k in GAP_CLASSES}
+    for u, v, b in truth.edges(data="behavior"):
+        a, c = truth.nodes[u], truth.nodes[v]
+        if b != "cf" or "doors" not in a or "doors" not in c:
+            continue
+        i, sign = (0 if axis[a["corridor"]] == "x" else 1), (1 if a["direction"] == "r" else -1)
+        gap = min(sign * where[o][i] for o in c["doors"]) - max(sign * where[o][i] for o in a["doors"])
+        k = GAP_CLASSES[0 if gap < 0 else 1 if gap < 0.7 else 2 if gap < 1.5 else 3]
+        out[k][1] += 1
+        out[k][0] += (u, b, v) not in missing
+    return out
+
+
 def _pooled(scores: list[dict]) -> tuple[float | None, float | None]:
     """Edge precision and recall over several buildings' scores (each with ``edges`` and ``recall``)."""
     learned = sum(r["edges"]["learned"] for r in scores)
@@ -103,7 +128,9 @@ def main(argv=None) -> int:
         row = {k: s[k] for k in ("seed", "precision", "recall", "activations", "steps", "seconds", "stopped_by")}
         row.update(edges=s["edges"], untried=len(s["untried"]), failed=len(s["failed"]),
                    missing_places=len(s["missing_places"]), spurious_places=len(s["spurious_places"]),
-                   per_behavior=s["per_behavior"], cut=s.get("cut", []), before_cut=s.get("before_cut"))
+                   per_behavior=s["per_behavior"], cut=s.get("cut", []), before_cut=s.get("before_cut"),
+                   cf_by_picture_gap=cf_by_picture_gap(s["_objects"]["plan"], s["_objects"]["truth"],
+                                                       s["missing_edges"]))
         if args.missions:
             row["missions"] = _missions(s, args.missions, seed)
         rows.append(row)
@@ -129,6 +156,8 @@ def main(argv=None) -> int:
     summary["per_behavior"] = {b: {"precision": round(c / n, 3) if n else None,
                                    "recall": round(k / t, 3) if t else None}
                                for b, (n, c, t, k) in sorted(per.items())}
+    summary["cf_by_picture_gap"] = {k: [sum(r["cf_by_picture_gap"][k][j] for r in rows) for j in (0, 1)]
+                                    for k in GAP_CLASSES}        # [found, true] (see cf_by_picture_gap)
     summary["stopped_by"] = dict(Counter(r["stopped_by"] for r in rows))
     if all(r["before_cut"] for r in rows):          # the same exploration without cutting door points out
         precision, recall = _pooled([r["before_cut"] for r in rows])
