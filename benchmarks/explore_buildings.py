@@ -9,8 +9,9 @@ recall against the ground truth, activations, simulated control steps and wall t
 executor on the learned graph + the memory exploration wrote, and on the ground-truth graph + a
 guided-tour memory; success is the true place at the end (the office the robot really stands in).
 The summary's ``cf_by_picture_gap`` counts the cf edges between successive office entrances found
-and true, by how far apart their doors' pictures hang (:func:`cf_by_picture_gap`).  The summary's ``before_cut`` scores the same explorations before door points without an office were
-cut out of the graphs (``agent.explore.CUT_DOORLESS``; the robot's path does not depend on it).
+and true, by how far apart their doors' pictures hang (:func:`cf_by_picture_gap`).  Its
+``before_cut`` scores the same explorations before door points without an office were cut out of
+the graphs (``agent.explore.CUT_DOORLESS``; the robot's path does not depend on it).
 One core (torch threads 1); this takes minutes per building.
 """
 from __future__ import annotations
