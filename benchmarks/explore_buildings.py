@@ -121,6 +121,9 @@ def main(argv=None) -> int:
     ap.add_argument("--max-steps", type=int, default=None)
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
+    if args.buildings < 1 or args.offices < 1 or args.first < 0 or args.missions < 0:
+        ap.error(f"--buildings and --offices must be >= 1, --first and --missions >= 0 (got --buildings "
+                 f"{args.buildings}, --offices {args.offices}, --first {args.first}, --missions {args.missions})")
     rows = []
     t0 = time.perf_counter()
     for i in tqdm(range(args.first, args.first + args.buildings), desc="explore", unit="building", file=sys.stderr):
