@@ -16,9 +16,12 @@ scorer's node match, and the explorer's final names for merged places):
 * ``unmatched``: ``u`` or ``v`` matches no ground-truth place.
 
 Also how often relocalisations and plans the executor called successful put the robot where it
-believed.  Val 500000-500002 (session 13): of 179 recorded activations 120 right, 34 from a wrong
-start belief, 16 with the end misnamed, 6 with the motion wrong, 3 unmatched; relocalisations put the
-robot where it believed 26 times of 49, plans the executor called successful 18 of 26.  Session 15
+believed, and relocalisations by what made the robot lost (session 23, val 500000-500005: after a
+dead end 24 of 29 right, after a ch or cc 5 of 11, after an io 8 of 9, on the way to a place 23 of
+26, with no known way 14 of 16).  Val 500000-500002 (session 13): of 179 recorded activations 120
+right, 34 from a wrong start belief, 16 with the end misnamed, 6 with the motion wrong, 3 unmatched;
+relocalisations put the robot where it believed 26 times of 49, plans the executor called successful
+18 of 26.  Session 15
 (500000-500003): of 264, 174 right, 56 from a wrong start belief, 26 with the end misnamed, 4 motion
 wrong, 4 unmatched; relocalisations that ended at a door right 29 times of 46, in a hall 3 of 17.
 One core; minutes per building.
@@ -55,6 +58,20 @@ def classify(truth_edges: set, match: dict, triplet: tuple, start: str | None, e
     if V != end:
         return "end misnamed (motion right)" if motion else "end misnamed (motion wrong too)"
     return "motion wrong"
+
+
+def lost_cause(detail: str, last) -> str:
+    """What made the robot lost, from the "lost" event's ``detail`` and the last activation event:
+    "after a dead end" (a cf that met one), "after ch/cc", "after io", "after oo", "after cf",
+    "on the way" (a plan failed) or "with no known way" (a walk)."""
+    if detail.startswith("on the way"):
+        return "on the way"
+    if detail.startswith("no known way"):
+        return "with no known way"
+    b = detail.removeprefix("after ").strip()
+    if b == "cf" and last is not None and "dead end" in (last.detail or ""):
+        return "after a dead end"
+    return "after " + ({"ch": "ch/cc", "cc": "ch/cc", "io": "io", "oo": "oo"}.get(b[:2], b))
 
 
 def explore(seed: int, offices: int):
@@ -138,20 +155,26 @@ def main(argv=None) -> int:
     causes: Counter = Counter()
     by_behavior: dict[str, Counter] = defaultdict(Counter)
     where: Counter = Counter()
+    lost_by: Counter = Counter()                   # (what made the robot lost, relocalised right)
     for seed in args.seed:
         ex, res, truth, table, events = explore(seed, args.offices)
         score = score_graph(res.graph, truth, table)
         match = score["match"]
         edges = {(u, b, v) for u, v, b in truth.edges(data="behavior")}
-        before = "O1"
+        before, last, why = "O1", None, "?"
         for e, now in events:
+            if e.kind == "lost":
+                why = lost_cause(e.detail, last)
             if e.kind in ("navigate", "relocalised"):
                 if e.place is not None:
                     ok = match.get(ex.rec.resolve(e.place)) == now
                     kind = f"relocalised ({e.detail})" if e.kind == "relocalised" else "plan called successful"
                     where[(kind, ok)] += 1
+                    if e.kind == "relocalised":
+                        lost_by[(why, ok)] += 1
                 before = now
             elif e.kind == "activation":
+                last = e
                 u, b, v = e.triplet
                 start, before = before, now
                 if v == "?":
@@ -177,6 +200,9 @@ def main(argv=None) -> int:
         right, wrong = where[(kind, True)], where[(kind, False)]
         if right + wrong:
             print(f"{kind}: at the place believed {right} of {right + wrong}")
+    for why in sorted({k for k, _ in lost_by}):
+        right, wrong = lost_by[(why, True)], lost_by[(why, False)]
+        print(f"relocalised, lost {why}: at the place believed {right} of {right + wrong}")
     return 0
 
 
