@@ -18,6 +18,12 @@ picture hangs.  The one facing-door candidate (500001, O3 and O1, truly 0.00 m a
 -0.24 m apart by odometry and was merged.  Where the robot stands when it starts an io, relative to
 the picture, varies by about 1 m (the "picture" column), which limits how well two doors' positions
 compare when they were measured on different visits.
+Also each learned facing point (one door point with an office on each side, ``Explorer._facing``):
+its two doors' odometry gap against the true one.  Session 23, val 500000-500005 (``--seed 500000
+--seed 500001 --seed 500002``, and 500003-500005): 9 such points, 6 of them two decision points in the
+ground truth; of the 6 with both doors measured, the 0.75 m rule on odometry decided 5 as the ground
+truth does (O7/O8 truly 1.00 m apart: 0.98 and 1.21 m; O6/O7 2.00: 1.90; O3/O6 0.00: 0.03 and 0.48;
+wrong: O5/O3 0.50: 1.60).
 One core; minutes per building.
 """
 from __future__ import annotations
@@ -96,6 +102,18 @@ def explore(seed: int, offices: int) -> tuple[list[dict], list[dict]]:
         if oa in doors and ob in doors and doors[oa].corridor == doors[ob].corridor:
             p["true_gap"] = abs(doors[oa].s - doors[ob].s)
         p["offices"] = (oa, ob)
+    for node, attrs in ex.rec.graph.nodes(data=True):   # learned points with a door on each side
+        sides = attrs.get("doors") or {}
+        if attrs.get("kind") != "point" or sorted(sides.values()) != ["left", "right"]:
+            continue
+        (ka, sa), (kb, sb) = sorted(sides.items(), key=lambda kv: kv[1])
+        oa, ob = table.get(ka), table.get(kb)
+        measured = (ka, sa) in ex.door_m and (kb, sb) in ex.door_m
+        gap = ex.door_m[(kb, sb)] - ex.door_m[(ka, sa)] if measured else None
+        known = oa in doors and ob in doors and doors[oa].corridor == doors[ob].corridor
+        true = abs(doors[oa].s - doors[ob].s) if known else None
+        pairs.append({"a": (ka, sa), "b": (kb, sb), "gap": gap, "true_gap": true, "offices": (oa, ob),
+                      "facing": node})
     return rows, pairs
 
 
@@ -121,6 +139,8 @@ def main(argv=None) -> int:
     print("\nfacing-door candidates (a cf between door points on opposite sides, both doors measured):")
     from agent.ground_truth import MERGE_DISTANCE
     right = 0
+    facing = [p for p in pairs if "facing" in p]
+    pairs = [p for p in pairs if "facing" not in p]
     for p in pairs:
         true = p.get("true_gap")
         merge = abs(p["gap"]) < MERGE_DISTANCE
@@ -130,6 +150,24 @@ def main(argv=None) -> int:
               f"({'merge' if merge else 'keep'}), truly {'?' if true is None else f'{true:.2f} m'}"
               f"{'' if ok else '  WRONG'}")
     print(f"{right} of {len(pairs)} candidates decided as the ground truth's {MERGE_DISTANCE} m rule does")
+    print("\nlearned facing points (one door point, an office on each side; odometry: the right door's "
+          "metres past its picture minus the left door's):")
+    split_right = measured = 0
+    for p in facing:
+        true, gap = p["true_gap"], p["gap"]
+        verdict = ""
+        if gap is not None and true is not None:
+            measured += 1
+            ok = (abs(gap) >= MERGE_DISTANCE) == (true >= MERGE_DISTANCE)
+            split_right += ok
+            verdict = "" if ok else "  WRONG"
+        odo = "?" if gap is None else f"{gap:+.2f} m ({'split' if abs(gap) >= MERGE_DISTANCE else 'one point'})"
+        print(f"{p['seed']}  {p['facing']} = {p['offices'][0]}/{p['offices'][1]}: odometry {odo}, truly "
+              f"{'?' if true is None else f'{true:.2f} m'}{verdict}")
+    two = sum(p["true_gap"] is not None and p["true_gap"] >= MERGE_DISTANCE for p in facing)
+    print(f"{len(facing)} learned facing points, {two} of them two decision points in the ground truth; "
+          f"of the {measured} with both doors measured, "
+          f"{split_right} decided as the ground truth's {MERGE_DISTANCE} m rule does")
     if not rows:
         print("no io entered an office")
         return 0
