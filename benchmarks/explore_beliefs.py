@@ -21,9 +21,9 @@ dead end 24 of 29 right, after a ch or cc 5 of 11, after an io 8 of 9, on the wa
 26, with no known way 14 of 16).  Val 500000-500002 (session 13): of 179 recorded activations 120
 right, 34 from a wrong start belief, 16 with the end misnamed, 6 with the motion wrong, 3 unmatched;
 relocalisations put the robot where it believed 26 times of 49, plans the executor called successful
-18 of 26.  Session 15
-(500000-500003): of 264, 174 right, 56 from a wrong start belief, 26 with the end misnamed, 4 motion
-wrong, 4 unmatched; relocalisations that ended at a door right 29 times of 46, in a hall 3 of 17.
+18 of 26.  Session 15 (500000-500003): of 264, 174 right, 56 from a wrong start belief, 26 with the
+end misnamed, 4 motion wrong, 4 unmatched; relocalisations that ended at a door right 29 times of 46,
+in a hall 3 of 17.
 One core; minutes per building.
 """
 from __future__ import annotations
