@@ -41,7 +41,7 @@ def along(pose, x: float, y: float) -> float:
     return (x - pose[0]) * math.cos(pose[2]) + (y - pose[1]) * math.sin(pose[2])
 
 
-def explore(seed: int, offices: int) -> tuple[list[dict], list[dict]]:
+def explore(seed: int, offices: int) -> tuple[list[dict], list[dict], list[dict]]:
     import torch
     from agent import explore as E
     from agent.cli_explore import _PoseLog, budgets, landmark_table
@@ -97,11 +97,18 @@ def explore(seed: int, offices: int) -> tuple[list[dict], list[dict]]:
     finally:
         world.close()
     doors = {o.id: o.door for o in plan.offices}
+
+    def true_gap(oa: str | None, ob: str | None) -> float | None:
+        """Metres between two offices' doors along their corridor (None: not both on one corridor)."""
+        known = oa in doors and ob in doors and doors[oa].corridor == doors[ob].corridor
+        return abs(doors[oa].s - doors[ob].s) if known else None
+
     for p in pairs:
         oa, ob = table.get(p["a"][0]), table.get(p["b"][0])
-        if oa in doors and ob in doors and doors[oa].corridor == doors[ob].corridor:
-            p["true_gap"] = abs(doors[oa].s - doors[ob].s)
+        if (true := true_gap(oa, ob)) is not None:
+            p["true_gap"] = true
         p["offices"] = (oa, ob)
+    facing = []
     for node, attrs in ex.rec.graph.nodes(data=True):   # learned points with a door on each side
         sides = attrs.get("doors") or {}
         if attrs.get("kind") != "point" or sorted(sides.values()) != ["left", "right"]:
@@ -110,11 +117,8 @@ def explore(seed: int, offices: int) -> tuple[list[dict], list[dict]]:
         oa, ob = table.get(ka), table.get(kb)
         measured = (ka, sa) in ex.door_m and (kb, sb) in ex.door_m
         gap = ex.door_m[(kb, sb)] - ex.door_m[(ka, sa)] if measured else None
-        known = oa in doors and ob in doors and doors[oa].corridor == doors[ob].corridor
-        true = abs(doors[oa].s - doors[ob].s) if known else None
-        pairs.append({"a": (ka, sa), "b": (kb, sb), "gap": gap, "true_gap": true, "offices": (oa, ob),
-                      "facing": node})
-    return rows, pairs
+        facing.append({"node": node, "gap": gap, "true_gap": true_gap(oa, ob), "offices": (oa, ob)})
+    return rows, pairs, facing
 
 
 def main(argv=None) -> int:
@@ -125,11 +129,12 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if args.offices < 1:
         ap.error(f"--offices must be >= 1, got {args.offices}")
-    rows, pairs = [], []
+    rows, pairs, facing = [], [], []
     print("seed     io   ok  office  odo m  door m  picture m  picture hangs")
     for seed in args.seed:
-        ios, cands = explore(seed, args.offices)
+        ios, cands, points = explore(seed, args.offices)
         pairs += [dict(p, seed=seed) for p in cands]
+        facing += [dict(p, seed=seed) for p in points]
         for r in ios:
             rows.append(r)
             hangs = "?" if r["picture"] is None else ("before" if r["picture"] < r["door"] else "past")
@@ -139,8 +144,6 @@ def main(argv=None) -> int:
     print("\nfacing-door candidates (a cf between door points on opposite sides, both doors measured):")
     from agent.ground_truth import MERGE_DISTANCE
     right = 0
-    facing = [p for p in pairs if "facing" in p]
-    pairs = [p for p in pairs if "facing" not in p]
     for p in pairs:
         true = p.get("true_gap")
         merge = abs(p["gap"]) < MERGE_DISTANCE
@@ -162,7 +165,7 @@ def main(argv=None) -> int:
             split_right += ok
             verdict = "" if ok else "  WRONG"
         odo = "?" if gap is None else f"{gap:+.2f} m ({'split' if abs(gap) >= MERGE_DISTANCE else 'one point'})"
-        print(f"{p['seed']}  {p['facing']} = {p['offices'][0]}/{p['offices'][1]}: odometry {odo}, truly "
+        print(f"{p['seed']}  {p['node']} = {p['offices'][0]}/{p['offices'][1]}: odometry {odo}, truly "
               f"{'?' if true is None else f'{true:.2f} m'}{verdict}")
     two = sum(p["true_gap"] is not None and p["true_gap"] >= MERGE_DISTANCE for p in facing)
     print(f"{len(facing)} learned facing points, {two} of them two decision points in the ground truth; "
