@@ -60,6 +60,8 @@ class GraphRecorder:
     conflicts: list[str] = field(default_factory=list)
     _doors: dict[tuple[str, str], str] = field(default_factory=dict)
     _alias: dict[str, str] = field(default_factory=dict)
+    _after: dict[tuple[str, str], tuple[str, str]] = field(default_factory=dict)  # a door pair split off
+                                  # (``split``, ``reorder``) -> a pair of the point just before it
     unnamed_keys: frozenset = frozenset()        # door keys that name nothing yet (the explorer's start office)
     merge_doors: bool = False     # two door points followed by one decision point are one (a picture not
                                   # recognised from the other way round was written twice); exploration
@@ -78,15 +80,19 @@ class GraphRecorder:
         """The corridor decision point at the doors ``{office key: side}`` (side of travel)."""
         if not pairs:
             raise ValueError("a door decision point needs at least one (office, side) pair")
-        found = [self.resolve(self._doors[p]) for p in pairs.items() if p in self._doors]
+        at = {p: self.resolve(self._doors[p]) for p in pairs.items() if p in self._doors}
+        found = list(dict.fromkeys(at.values()))
+        if len(found) > 1 and len(at) == len(pairs):
+            before = {p: self.resolve(self._doors[self._after[p]]) for p in at if self._after.get(p) in self._doors}
+            later = {at[p] for p, n in before.items() if n in found and n != at[p]}
+            first = [n for n in found if n not in later]
+            if len(first) == 1:
+                return first[0]                    # doors split apart stay apart: the robot is at the first
         if found:
             node = found[0]
         else:
-            office, side = next(iter(pairs.items()))
-            node = f"door-{office}-{side}"
-            while node in self.graph:
-                node += "'"
-            self.graph.add_node(node, kind="point", doors={}, **attrs)
+            node = self._new_point(pairs)
+            self.graph.nodes[node].update(attrs)
         for office, side in pairs.items():
             node = self.door_pair(node, office, side)
         return node
@@ -173,7 +179,7 @@ class GraphRecorder:
         keep, drop = self.resolve(keep), self.resolve(drop)
         if keep == drop:
             return keep
-        edges = [(a, c, d["behavior"]) for a, c, d in
+        edges = [(a, c, dict(d)) for a, c, d in
                  list(self.graph.in_edges(drop, data=True)) + list(self.graph.out_edges(drop, data=True))]
         attrs = dict(self.graph.nodes[drop])
         doors = attrs.pop("doors", None) or {}
@@ -184,11 +190,87 @@ class GraphRecorder:
         for pair in doors.items():
             self._doors[pair] = keep
             self.graph.nodes[keep].setdefault("doors", {})[pair[0]] = pair[1]
-        for a, c, b in edges:
+        for a, c, d in edges:
             a, c = self.resolve(a), self.resolve(c)
             if a != c:
-                self.add(a, b, c)
+                c = self.add(a, d["behavior"], c)
+                if self.graph.has_edge(a, c) and self.graph.edges[a, c]["behavior"] == d["behavior"]:
+                    self.graph.edges[a, c].update(d)           # same_stop and the like move along
         return self.resolve(keep)
+
+    def split(self, node: str, first: dict[str, str], second: dict[str, str]) -> tuple[str, str]:
+        """Door point ``node`` holds two doors close together, ``first`` then ``second`` along the travel
+        (one stop of the robot showed both): make them two decision points, joined by a cf marked
+        ``same_stop`` (the robot stands at both at once; the executor runs it as "already there").
+        cf into ``node`` goes to the first, cf out of it leaves from the second, each office's io and
+        oo go with its own door.  The point keeps its name with the doors it was named by; returns
+        (first point, second point)."""
+        node = self.resolve(node)
+        g = self.graph
+        named_by = next((grp for grp in (first, second)
+                         if any(node.rstrip("'") == f"door-{k}-{s}" for k, s in grp.items())), first)
+        moving = second if named_by is first else first
+        new = self._new_point(moving)
+        a, b = (node, new) if named_by is first else (new, node)
+        for k, s in moving.items():
+            g.nodes[node]["doors"].pop(k, None)
+            g.nodes[new]["doors"][k] = s
+            self._doors[(k, s)] = new
+
+        def home(office: str, side_of_io: str | None) -> str:
+            key = g.nodes[office].get("landmark")
+            if key in first or key in second:
+                return a if key in first else b
+            return a if side_of_io in first.values() and side_of_io not in second.values() else b
+
+        moves = []
+        for u, _, d in list(g.in_edges(node, data=True)):
+            to = a if d["behavior"] == "cf" else home(u, None)
+            moves.append(((u, node), (u, to), d))
+        for _, v, d in list(g.out_edges(node, data=True)):
+            beh = d["behavior"]
+            frm = b if beh == "cf" else home(v, {"iol": "left", "ior": "right"}.get(beh))
+            moves.append(((node, v), (frm, v), d))
+        for old, (u, v), d in moves:
+            if (u, v) != old:
+                g.remove_edge(*old)
+                g.add_edge(u, v, **d)
+        g.add_edge(a, b, behavior="cf", same_stop=True)
+        first_pair = next(iter(first.items()))
+        for pair in second.items():
+            self._after[pair] = first_pair
+        return a, b
+
+    def reorder(self, p: str, q: str) -> None:
+        """``p`` cf ``q`` was recorded in the order their pictures passed, but ``q``'s door comes first
+        (a picture hangs 0.85 m before or past its door): make it ``q`` cf ``p``, marked ``same_stop``
+        (the robot stopped for ``q`` stands before both doors), with the cf into ``p`` now into ``q``
+        and the cf out of ``q`` now out of ``p``."""
+        p, q = self.resolve(p), self.resolve(q)
+        g = self.graph
+        into = [u for u, _, b in g.in_edges(p, data="behavior") if b == "cf" and u != q]
+        out = [(v, d) for _, v, d in g.out_edges(q, data=True) if d["behavior"] == "cf" and v != p]
+        g.remove_edge(p, q)
+        for u in into:
+            d = dict(g.edges[u, p])
+            g.remove_edge(u, p)
+            if not g.has_edge(u, q):
+                g.add_edge(u, q, **d)
+        for v, d in out:
+            g.remove_edge(q, v)
+            if not g.has_edge(p, v):
+                g.add_edge(p, v, **d)
+        g.add_edge(q, p, behavior="cf", same_stop=True)
+        for pair in (g.nodes[p].get("doors") or {}).items():
+            self._after[pair] = next(iter(g.nodes[q]["doors"].items()))
+
+    def _new_point(self, pairs: dict[str, str]) -> str:
+        office, side = next(iter(pairs.items()))
+        node = f"door-{office}-{side}"
+        while node in self.graph:
+            node += "'"
+        self.graph.add_node(node, kind="point", doors={})
+        return node
 
     def triplets(self) -> list[Triplet]:
         return sorted((u, b, v) for u, v, b in self.graph.edges(data="behavior"))

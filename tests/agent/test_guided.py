@@ -122,6 +122,50 @@ def test_a_cf_end_that_another_point_leads_to_gives_way_to_one_that_none_does():
     assert sum("leads to both" in c for c in rec.conflicts) == 2
 
 
+def _facing_point():
+    """pre -cf-> P (doors of L1 on the right, L2 on the left) -cf-> nxt, both offices entered and left."""
+    rec = GraphRecorder()
+    o1, o2 = rec.place("office-L1", "office", landmark="L1"), rec.place("office-L2", "office", landmark="L2")
+    pre, p, nxt = rec.door({"L0": "left"}), rec.door({"L2": "left", "L1": "right"}), rec.door({"L3": "left"})
+    rec.add(pre, "cf", p)
+    rec.add(p, "cf", nxt)
+    rec.add(p, "iol", o2)
+    rec.add(p, "ior", o1)
+    rec.add(o1, "oor", p)
+    rec.add(o2, "ool", p)
+    return rec, pre, p, nxt
+
+
+def test_a_point_with_two_doors_far_apart_splits_into_two_in_door_order():
+    """L1's door comes first: the cf in goes to its point, the cf out leaves from L2's, each office's
+    io and oo go with its own door, and the cf between them is marked same_stop."""
+    rec, pre, p, nxt = _facing_point()
+    first, second = rec.split(p, {"L1": "right"}, {"L2": "left"})
+    g = rec.graph
+    assert second == p == "door-L2-left" and first == "door-L1-right"      # the point keeps its own name
+    assert g.nodes[first]["doors"] == {"L1": "right"} and g.nodes[second]["doors"] == {"L2": "left"}
+    assert sorted(rec.triplets()) == sorted([
+        (pre, "cf", first), (first, "cf", second), (second, "cf", nxt), (first, "ior", "office-L1"),
+        (second, "iol", "office-L2"), ("office-L1", "oor", first), ("office-L2", "ool", second)])
+    assert g.edges[first, second].get("same_stop") and not g.edges[pre, first].get("same_stop")
+    # both pictures seen at one stop again: the first point, not a merge back into one
+    assert rec.door({"L2": "left", "L1": "right"}) == first and rec.door({"L2": "left"}) == second
+    assert g.number_of_nodes() == 6 and rec.conflicts == []
+
+
+def test_two_points_whose_doors_come_in_the_other_order_are_swapped():
+    rec = GraphRecorder()
+    pre, p, q, nxt = (rec.door({k: s}) for k, s in (("L0", "left"), ("L1", "left"), ("L2", "right"), ("L3", "left")))
+    for u, v in ((pre, p), (p, q), (q, nxt)):
+        rec.add(u, "cf", v)
+    rec.reorder(p, q)                          # L2's door comes first though L1's picture passed first
+    g = rec.graph
+    assert sorted(rec.triplets()) == sorted([(pre, "cf", q), (q, "cf", p), (p, "cf", nxt)])
+    assert g.edges[q, p].get("same_stop") and not g.edges[pre, q].get("same_stop")
+    dup = rec.door({"L5": "left"})             # p's door written again under another picture: merged
+    assert rec.merge(dup, p) == dup and g.edges[q, dup].get("same_stop") and g.has_edge(dup, nxt)
+
+
 @pytest.mark.parametrize("bad, why", [
     ("you are in office 1\nfly to the moon", "cannot parse"),
     ("leave the office to the right", "starts by naming"),
