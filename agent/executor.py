@@ -35,7 +35,10 @@ Behaviors do not know when to stop; perception does (paper §III-C), smoothed ov
   unknown after a re-plan, then there is no prior).  A target door right beside the office just left
   (the first place on) shows its picture only while the oo turns out of the door: if the target's
   picture was recognised steadily then and last seen at the image side of its door, the cf stops after
-  CF_CARRY_M (without this, perception alone would follow the corridor to its end);
+  CF_CARRY_M (without this, perception alone would follow the corridor to its end).  A cf between two
+  doors that one stop serves (``same_stop``, learned by exploring: close doors whose pictures pass in
+  the other order or together) ends where it starts, and a run to the second may stop at the first's
+  pictures;
 * ``io``/``oio``: ``pd`` office steadily once the commanded turn towards the door is done (oio: after
   having been in the corridor), plus a little more travel so that the whole body is through the door,
   or the net stopping there (a shallow office; not after a steady "hall");
@@ -214,6 +217,14 @@ def marks(graph: nx.DiGraph, node: str) -> set[str]:
     """Memory places whose pictures mark graph place ``node`` (entrances: the offices behind their doors)."""
     a = graph.nodes[node]
     return set(a.get("doors", [])) if a.get("kind") == "point" else {node}
+
+
+def same_stop(graph: nx.DiGraph, triplet: Triplet) -> bool:
+    """Whether cf ``triplet`` joins two doors that one stop of the robot serves (close doors whose
+    pictures pass in the other order or together, see :meth:`agent.guided.GraphRecorder.split`):
+    it ends where it starts, and a run to its end may stop at its start's pictures."""
+    u, b, v = triplet
+    return b == "cf" and graph.has_edge(u, v) and bool(graph.edges[u, v].get("same_stop"))
 
 
 def corridor_metres(graph: nx.DiGraph, group: list[Triplet]) -> float | None:
@@ -410,6 +421,8 @@ class Executor:
             if hurried and behavior == "cf":
                 # the door beside the robot's own: the oo before stopped at it (see _next_door)
                 out, hurried = _Outcome(True, "next door: already there", 0), False
+            elif len(group) == 1 and same_stop(self.graph, group[0]):
+                out, hurried = _Outcome(True, "same stop: already there", 0), False
             else:
                 # oo hands over early when the next door is its own entrance's (io next) or the one beside it
                 hurried = FAMILY_OF[behavior] == "oo" and bool(todo) and (
@@ -646,6 +659,8 @@ class _StopRule:
         self.hits: deque[bool] = deque(maxlen=LM_WINDOW)
         self.recent: deque[str | None] = deque(maxlen=UNEXPECTED_NEED + 1)
         self.targets = marks(g, self.target)
+        if same_stop(g, group[-1]):           # the last door's picture may pass first: the one before marks it too
+            self.targets |= marks(g, group[-1][0])
         # pictures the run may legitimately show: every place on it, and the target's surroundings
         near = {group[0][0]} | {v for _, _, v in group}
         for n in list(near):

@@ -514,3 +514,40 @@ def test_a_target_picture_that_passed_while_leaving_the_office_stops_the_cf_at_o
     g.add_node("B", kind="point", direction="r")              # two places on: seen from afar, not beside
     g.add_edge("B", "A", behavior="cf")
     assert _StopRule(ex, [("B", "cf", "A"), ("A", "cf", "E2")], after="oor", before=(oo_log(9), 1.0)).trigger is None
+
+
+def _split_doors():
+    """A learned corridor: A -cf-> P1 (L1's door) -cf, same_stop-> P2 (L2's, whose picture passed first)."""
+    import networkx as nx
+    g = nx.DiGraph()
+    for n, doors in (("A", {"L0": "left"}), ("P1", {"L1": "right"}), ("P2", {"L2": "left"})):
+        g.add_node(n, kind="point", doors=doors)
+    g.add_node("office-L2", kind="office", landmark="L2")
+    g.add_edge("A", "P1", behavior="cf")
+    g.add_edge("P1", "P2", behavior="cf", same_stop=True)
+    g.add_edge("P2", "office-L2", behavior="iol")
+    return g
+
+
+def test_a_cf_between_doors_that_share_a_stop_ends_where_it_starts(small):
+    """The explorer found two doors at one stop (split into door order): the cf from the first to the
+    second drives nothing; the io after it runs from where the robot stands."""
+    from agent.executor import same_stop
+    g = _split_doors()
+    body = BlankBody()
+    events = []
+    res = Executor(body, g, small[2], on_event=events.append).run([("P1", "cf", "P2")], "P1")
+    assert res.success and res.steps == 0 and body.commands == 0
+    assert [e.ended_by for e in events if e.kind == "end"] == ["same stop: already there"]
+    assert same_stop(g, ("P1", "cf", "P2")) and not same_stop(g, ("A", "cf", "P1"))
+
+
+def test_a_run_to_the_second_of_two_doors_at_one_stop_may_stop_at_either_picture():
+    import types
+
+    from agent.executor import _StopRule
+    g = _split_doors()
+    ex = types.SimpleNamespace(graph=g, senses=types.SimpleNamespace(cols=10), picture_sides={}, map_prior=False,
+                               overshoot=True)
+    assert _StopRule(ex, [("A", "cf", "P1"), ("P1", "cf", "P2")]).targets == {"L1", "L2"}
+    assert _StopRule(ex, [("A", "cf", "P1")]).targets == {"L1"}
