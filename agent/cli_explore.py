@@ -148,7 +148,8 @@ def explore_building(seed: int, offices: int = DEFAULT_OFFICES, start: str = "O1
     score.update(activations=res.activations, steps=res.steps, seconds=round(seconds, 1), seed=seed,
                  offices=offices, start=start, stopped_by=res.stopped_by, untried=res.untried,
                  failed=res.failed, conflicts=res.conflicts, landmarks_written=len(res.memory),
-                 landmark_places=table, cut=res.cut, merged=[list(m) for m in res.merged])
+                 landmark_places=table, cut=res.cut, merged=[list(m) for m in res.merged],
+                 split=[list(m) for m in res.split])
     if res.uncut is not None:
         before = score_graph(res.uncut, truth, table) if res.cut else score     # nothing cut: the same graph
         score["before_cut"] = {k: before[k] for k in ("precision", "recall", "edges")}
@@ -183,6 +184,10 @@ def _print_event(e) -> None:
     elif e.kind == "merged":
         u, _, v = e.triplet
         print(f"  {e.index:4d} merged {v} into {u}: facing doors ({e.detail})", flush=True)
+    elif e.kind in ("split", "reordered"):
+        u, _, v = e.triplet
+        how = "split into" if e.kind == "split" else "put in door order:"
+        print(f"  {e.index:4d} {how} {u} then {v}: doors close together ({e.detail})", flush=True)
 
 
 def run(args: argparse.Namespace) -> int:

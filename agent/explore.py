@@ -41,6 +41,10 @@ How it recognises places (all from images):
   out of view 1.7 m apart): each io measures by odometry how far its door was, and a cf between two
   such points whose doors come out within the graph's 0.75 m makes them one (``_merge_facing``; on one
   side: one door whose picture was written twice, and one office).
+* doors close together seen as one point, or as two in the order of their pictures: a point whose
+  two doors odometry puts 0.75 m or more apart becomes two in door order, and two points whose doors
+  come in the other order are swapped (``_split_facing``, SPLIT_FACING); the cf between the pair is
+  ``same_stop`` (one stop serves both).
 
 Names: offices ``office-L3`` (by the picture beside their door), door points ``door-L3-left``
 (the door of ``office-L3`` on the robot's left), hall mouths and junction arrivals by their picture
@@ -196,6 +200,17 @@ MERGE_DOOR_POINTS = False
 # door whose picture was not recognised a cf later and was written again (val 500003): its two names
 # then make one office.
 MERGE_FACING = True
+# The other way round: two doors close together on opposite walls (separate decision points in the
+# graph, 0.75 m or more apart) whose pictures pass together (``_facing`` makes one point of them) or
+# in the other order than the doors (two points, in picture order).  Each io's odometry places its
+# door; a door point whose two doors, measured from the same stop, come out MERGE_DISTANCE or more
+# apart becomes two points in door order (``GraphRecorder.split``), and two points joined by a cf
+# whose doors come in the other order are swapped (``GraphRecorder.reorder``).  The cf between them
+# is marked ``same_stop``: the robot stopped for the first stands before both doors, and the executor
+# runs that cf as "already there" (``agent.executor.same_stop``).  The ground truth orders its door
+# points by doors, so without this the pair's cf, io and oo edges went to the wrong points (eval:
+# 32 of the 38 door-to-door cf edges whose pictures are under 1.5 m apart or inverted were missed).
+SPLIT_FACING = True
 IO_TURN_DEG = 45.0
 IO_NEAR_M = 0.4                     # forward travel below this: the door was beside the robot ...
 IO_TURN_LEAD_M = (0.13, 0.43)       # ... and the door this much further on (below IO_NEAR_M, above it;
@@ -406,6 +421,7 @@ class ExploreResult:
     cut: list[str] = field(default_factory=list)    # door points without an office, cut out (CUT_DOORLESS)
     uncut: nx.DiGraph | None = None                 # the graph before that cut (benchmarks score both)
     merged: list[tuple[str, str]] = field(default_factory=list)   # (kept, dropped) door points (MERGE_FACING)
+    split: list[tuple[str, str]] = field(default_factory=list)    # (first, second) door points (SPLIT_FACING)
 
 
 class TurnOdometer:
@@ -470,6 +486,8 @@ class Explorer:
         self.cf_runs: list[tuple[tuple[str, str], float, tuple[str, str]]] = []  # door -> metres -> door
                                              # of open cf runs started where the cf before stopped
         self.merged: list[tuple[str, str]] = []  # door points merged by _merge_facing (kept, dropped)
+        self.door_at: dict[tuple[str, str], str] = {}   # (office key, side) -> the point door_m was measured at
+        self.split: list[tuple[str, str]] = []   # door points put in door order (first, second; SPLIT_FACING)
 
     # ---------------------------------------------------------------- budget
     def _spent(self) -> str | None:
@@ -791,9 +809,11 @@ class Explorer:
             if self._execute(here, behavior, "?office", "office", odo) and self._in_office():
                 result = self.rec.add(here, behavior, self._office(keys[0]))
                 ahead = odo.door_ahead()
-                if self.came_by == "cf" and ahead is not None and len(keys) == 1:
-                    self.door_m.setdefault((keys[0], side), DOOR_ON_M + ahead)   # stood DOOR_ON_M past
+                if self.came_by == "cf" and ahead is not None and len(keys) == 1 and (keys[0], side) not in self.door_m:
+                    self.door_m[(keys[0], side)] = DOOR_ON_M + ahead    # stood DOOR_ON_M past
+                    self.door_at[(keys[0], side)] = self.rec.resolve(here)
                     self._merge_facing()
+                    self._split_facing(self.rec.resolve(here))
             else:
                 self.io_failed[(here, behavior)] += 1
             if result is None and RELABEL_JUNCTIONS and self.tries[(here, behavior)] >= TRIES:
@@ -861,8 +881,17 @@ class Explorer:
         return node
 
     def _marks(self, node: str) -> set[str]:
-        a = self.rec.graph.nodes[node]
-        return set(a.get("doors") or {}) if a.get("kind") == "point" else {a.get("landmark") or node}
+        """The pictures that mark ``node`` (a cf from there ignores them): with a door point's, those
+        of the point it shares a stop with (``same_stop``), whose picture may pass after its own."""
+        g = self.rec.graph
+        a = g.nodes[node]
+        if a.get("kind") != "point":
+            return {a.get("landmark") or node}
+        out = set(a.get("doors") or {})
+        for u, _, d in g.in_edges(node, data=True):
+            if d.get("same_stop"):
+                out |= set(g.nodes[u].get("doors") or {})
+        return out
 
     def _not_a_door(self, node: str, key: str, side: str) -> None:
         """Entering at picture ``key`` failed twice: it marks a junction arrival, not an office door."""
@@ -1083,12 +1112,39 @@ class Explorer:
             self.cf_runs.remove((a, metres, b))
             if p == q or not (g.has_edge(p, q) and g.edges[p, q]["behavior"] == "cf"):
                 continue
-            if abs(gap) < MERGE_DISTANCE and self._one_door(p) == a and self._one_door(q) == b:
+            if self._one_door(p) != a or self._one_door(q) != b or g.edges[p, q].get("same_stop"):
+                continue
+            if abs(gap) < MERGE_DISTANCE:
                 kept = self.rec.merge(p, q)
                 self.merged.append((kept, q))
                 self._learn_start_office()            # one side's two names: one office, written twice
                 self.on_event(ExploreEvent("merged", self.activations, "cf", (p, "cf", q),
                                            detail=f"doors {gap:+.2f} m apart by odometry"))
+            elif gap <= -MERGE_DISTANCE and SPLIT_FACING:
+                self.rec.reorder(p, q)                # q's door comes first: its picture passed second
+                self.split.append((q, p))
+                self.on_event(ExploreEvent("reordered", self.activations, "cf", (q, "cf", p),
+                                           detail=f"doors {gap:+.2f} m apart by odometry"))
+
+    def _split_facing(self, node: str) -> None:
+        """Split door point ``node`` into two in door order when its two doors (one on each side, both
+        measured from this point) are MERGE_DISTANCE or more apart by odometry (see SPLIT_FACING)."""
+        if not SPLIT_FACING or node not in self.rec.graph:
+            return
+        doors = self.rec.graph.nodes[node].get("doors") or {}
+        if len(doors) != 2 or set(doors.values()) != {"left", "right"} or START in doors:
+            return
+        x, y = doors.items()
+        if any(self.door_at.get(d) != node for d in (x, y)):
+            return
+        gap = self.door_m[y] - self.door_m[x]
+        if abs(gap) < MERGE_DISTANCE:
+            return
+        first, second = (x, y) if gap > 0 else (y, x)
+        pair = self.rec.split(node, dict([first]), dict([second]))
+        self.split.append(pair)
+        self.on_event(ExploreEvent("split", self.activations, "cf", (pair[0], "cf", pair[1]),
+                                   detail=f"doors {abs(gap):.2f} m apart by odometry"))
 
     def _cut_doorless(self) -> list[str]:
         """Cut out the door points that only cf led to and from, from which every io was tried and none
@@ -1164,4 +1220,4 @@ class Explorer:
         untried = [f"{n} {b}" for n, b in self._todo()]
         failed = sorted(f"{n} {b}" for n, b in self.impossible if n not in cut)
         return ExploreResult(self.rec.graph, self.memory, self.activations, self.steps, untried, failed,
-                             list(self.rec.conflicts), stopped, cut, uncut, list(self.merged))
+                             list(self.rec.conflicts), stopped, cut, uncut, list(self.merged), list(self.split))

@@ -133,6 +133,7 @@ def main(argv=None) -> int:
         row.update(edges=s["edges"], untried=len(s["untried"]), failed=len(s["failed"]),
                    missing_places=len(s["missing_places"]), spurious_places=len(s["spurious_places"]),
                    per_behavior=s["per_behavior"], cut=s.get("cut", []), before_cut=s.get("before_cut"),
+                   merged=len(s.get("merged", [])), split=len(s.get("split", [])),
                    cf_by_picture_gap=cf_by_picture_gap(s["_objects"]["plan"], s["_objects"]["truth"],
                                                        s["missing_edges"]))
         if args.missions:
@@ -163,6 +164,8 @@ def main(argv=None) -> int:
     summary["cf_by_picture_gap"] = {k: [sum(r["cf_by_picture_gap"][k][j] for r in rows) for j in (0, 1)]
                                     for k in GAP_CLASSES}        # [found, true] (see cf_by_picture_gap)
     summary["stopped_by"] = dict(Counter(r["stopped_by"] for r in rows))
+    summary["door_points_merged"] = sum(r["merged"] for r in rows)      # facing doors made one (MERGE_FACING)
+    summary["door_points_split"] = sum(r["split"] for r in rows)        # close doors put in door order (SPLIT_FACING)
     if all(r["before_cut"] for r in rows):          # the same exploration without cutting door points out
         precision, recall = _pooled([r["before_cut"] for r in rows])
         summary["before_cut"] = {"precision": precision, "recall": recall,

@@ -526,6 +526,41 @@ def test_a_door_whose_picture_was_written_twice_is_merged_into_one_office():
     assert g.edges[x, "office-L6"]["behavior"] == "iol" and not g.has_edge(x, x)
 
 
+def test_doors_close_together_are_put_in_door_order_by_odometry():
+    """One stop showed two doors (one point) that odometry puts 1 m apart: two points, the nearer door
+    first; two points whose doors come in the other order than their pictures: swapped.  A cf from
+    either of such a pair ignores both pictures (the second's may pass after the first's)."""
+    events = []
+    ex = Explorer(_NoBody(), on_event=events.append)
+    rec = ex.rec
+    pre, p = rec.door({"L0": "left"}), rec.door({"L2": "left", "L1": "right"})
+    rec.add(pre, "cf", p)
+    rec.add(p, "iol", ex._office("L2"))
+    rec.add(p, "ior", ex._office("L1"))
+    ex.door_m[("L2", "left")], ex.door_at[("L2", "left")] = 1.9, p
+    ex._split_facing(p)
+    assert rec.graph.nodes[p]["doors"] == {"L2": "left", "L1": "right"}    # L1's door not measured yet
+    ex.door_m[("L1", "right")], ex.door_at[("L1", "right")] = 0.9, p       # L1's door 1.0 m nearer
+    ex._split_facing(p)
+    first, second = ex.split[0]
+    assert rec.graph.nodes[first]["doors"] == {"L1": "right"} and second == p
+    assert rec.graph.edges[first, second].get("same_stop") and rec.graph.has_edge(pre, first)
+    assert [e.kind for e in events] == ["split"] and ex._marks(second) == {"L1", "L2"}
+    x, y, z = rec.door({"L5": "left"}), rec.door({"L6": "right"}), rec.door({"L7": "left"})
+    rec.add(x, "cf", y)
+    rec.add(y, "cf", z)
+    ex.door_m[("L5", "left")], ex.door_m[("L6", "right")] = 1.9, 0.3
+    ex._cf_run(x, 0.2, y)                     # L6's door: 0.7 + 0.2 + 0.3 - 1.9 = 0.7 m before L5's
+    assert rec.resolve(y) == x and events[-1].kind == "merged"           # within 0.75 m: one point
+    ex.door_m[("L7", "left")] = 1.9
+    w = rec.door({"L8": "right"})
+    rec.add(z, "cf", w)
+    ex.door_m[("L8", "right")] = 0.1
+    ex._cf_run(z, 0.1, w)                     # L8's door 1.0 m before L7's
+    assert rec.graph.edges[w, z].get("same_stop") and not rec.graph.has_edge(z, w)
+    assert events[-1].kind == "reordered" and ex.split[-1] == (w, z)
+
+
 def test_the_belief_benchmark_sorts_recorded_edges_by_cause():
     """benchmarks/explore_beliefs.py: a wrong triplet is blamed on the start belief, the end's name
     or the motion, from the true places at its start and end."""
