@@ -67,10 +67,12 @@ def test_ctrl_c_at_the_prompt_does_not_leave(tmp_path):
 def test_ctrl_c_during_a_mission_sets_the_stop_flag_instead_of_raising():
     import threading
     flag = threading.Event()
+    before = signal.getsignal(signal.SIGINT)     # Python's default, or SIG_IGN when run as a background job
     with _stop_on_sigint(flag):
+        assert signal.getsignal(signal.SIGINT) is not before
         os.kill(os.getpid(), signal.SIGINT)
     assert flag.is_set()
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler    # restored afterwards
+    assert signal.getsignal(signal.SIGINT) is before                       # restored afterwards
 
 
 def test_a_stopped_mission_leaves_the_repl_running(tmp_path):
