@@ -71,6 +71,17 @@ def _missions(score: dict, k: int, seed: int) -> dict:
     return out
 
 
+def split_right(score: dict) -> int:
+    """How many of the door points the explorer put in door order (``split``: first, second) stand for
+    two ground-truth decision points joined by a cf that way."""
+    truth, match = score["_objects"]["truth"], score["match"]
+    ok = 0
+    for a, b in score.get("split", []):
+        u, v = match.get(a), match.get(b)
+        ok += bool(u and v and truth.has_edge(u, v) and truth.edges[u, v]["behavior"] == "cf")
+    return ok
+
+
 GAP_CLASSES = ("inverted", "under 0.7 m", "under 1.5 m", "1.5 m or more")
 
 
@@ -133,7 +144,7 @@ def main(argv=None) -> int:
         row.update(edges=s["edges"], untried=len(s["untried"]), failed=len(s["failed"]),
                    missing_places=len(s["missing_places"]), spurious_places=len(s["spurious_places"]),
                    per_behavior=s["per_behavior"], cut=s.get("cut", []), before_cut=s.get("before_cut"),
-                   merged=len(s.get("merged", [])), split=len(s.get("split", [])),
+                   merged=len(s.get("merged", [])), split=len(s.get("split", [])), split_right=split_right(s),
                    cf_by_picture_gap=cf_by_picture_gap(s["_objects"]["plan"], s["_objects"]["truth"],
                                                        s["missing_edges"]))
         if args.missions:
@@ -166,6 +177,7 @@ def main(argv=None) -> int:
     summary["stopped_by"] = dict(Counter(r["stopped_by"] for r in rows))
     summary["door_points_merged"] = sum(r["merged"] for r in rows)      # facing doors made one (MERGE_FACING)
     summary["door_points_split"] = sum(r["split"] for r in rows)        # close doors put in door order (SPLIT_FACING)
+    summary["splits_right"] = sum(r["split_right"] for r in rows)       # ... of them a true pair in the true order
     if all(r["before_cut"] for r in rows):          # the same exploration without cutting door points out
         precision, recall = _pooled([r["before_cut"] for r in rows])
         summary["before_cut"] = {"precision": precision, "recall": recall,

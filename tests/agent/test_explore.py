@@ -561,6 +561,22 @@ def test_doors_close_together_are_put_in_door_order_by_odometry():
     assert events[-1].kind == "reordered" and ex.split[-1] == (w, z)
 
 
+def test_the_exploration_benchmark_judges_each_split_by_the_ground_truth():
+    import importlib.util
+
+    import networkx as nx
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / "explore_buildings.py"
+    spec = importlib.util.spec_from_file_location("explore_buildings", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    truth = nx.DiGraph()
+    truth.add_edge("EO8r", "EO7r", behavior="cf")
+    truth.add_edge("EO7r", "O7", behavior="iol")
+    score = {"_objects": {"truth": truth}, "match": {"p": "EO8r", "q": "EO7r", "o": "O7"},
+             "split": [["p", "q"], ["q", "p"], ["q", "o"], ["p", "x"]]}
+    assert mod.split_right(score) == 1          # only p then q is a true pair of points in the true order
+
+
 def test_the_belief_benchmark_sorts_recorded_edges_by_cause():
     """benchmarks/explore_beliefs.py: a wrong triplet is blamed on the start belief, the end's name
     or the motion, from the true places at its start and end."""
