@@ -175,6 +175,9 @@ def _print_event(e) -> None:
         print(f"  {e.index:4d} lost inside a hall: {'left it' if e.ok else 'still in it'} by cf", flush=True)
     elif e.kind == "surveyed":
         print(f"  {e.index:4d} hall mouth {e.place}: exits {e.detail}", flush=True)
+    elif e.kind == "dropped door":
+        print(f"  {e.index:4d} dropped {e.place}: its picture is a hall's (cf from {e.detail} to be tried again)",
+              flush=True)
     elif e.kind == "dropped":
         u, b, v = e.triplet
         print(f"  {e.index:4d} dropped {b} {u} -> {v} (a plan failed over it; to be tried again)", flush=True)

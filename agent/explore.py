@@ -36,7 +36,9 @@ How it recognises places (all from images):
   one, written first, names the start office (``_meet_start_picture``; 11 of the 12 val buildings).
 * a door point without an office: a hall's picture that passes at the side on the way into the hall
   makes a door point as an office's does; when every io from one has been tried and none entered an
-  office, it is cut out of the finished graph and its cf in and out joined (``_cut_doorless``).
+  office, it is cut out of the finished graph and its cf in and out joined (``_cut_doorless``), and
+  as soon as its picture is known as a hall mouth's it is dropped and the cf into it tried again
+  (``_drop_hall_doors``), which now passes the picture and reaches the mouth.
 * facing doors seen as two door points (their pictures hang on opposite sides of them, so they pass
   out of view 1.7 m apart): each io measures by odometry how far its door was, and a cf between two
   such points whose doors come out within the graph's 0.75 m makes them one (``_merge_facing``; on one
@@ -211,6 +213,13 @@ MERGE_FACING = True
 # points by doors, so without this the pair's cf, io and oo edges went to the wrong points (eval:
 # 32 of the 38 door-to-door cf edges whose pictures are under 1.5 m apart or inverted were missed).
 SPLIT_FACING = True
+# A hall's side-wall picture that passes at the side before pd says hall makes a door point, and the
+# cf into it ends there; io from it fails (the robot ends in the hall), and the hall mouth beyond is
+# never reached by that cf (eval 1000017: H1n and the corridor behind it, 10 places, never found).
+# Once that picture is known as a hall mouth's, such a door point (only cf in and out, every io from
+# it failed) is dropped and its predecessor's cf tried again, which now ignores the picture at the
+# side (``_drop_hall_doors``; ``_cut_doorless`` does the same on the finished graph, too late).
+DROP_HALL_DOORS = True
 IO_TURN_DEG = 45.0
 IO_NEAR_M = 0.4                     # forward travel below this: the door was beside the robot ...
 IO_TURN_LEAD_M = (0.13, 0.43)       # ... and the door this much further on (below IO_NEAR_M, above it;
@@ -839,6 +848,7 @@ class Explorer:
                 node = self._surveyed(self._node_of(end))
                 result = self.rec.add(start, "cf", node) if node is not None else None
         self._learn_start_office()
+        self._drop_hall_doors()
         if result is not None:
             result = self.rec.resolve(result)
             self.impossible.discard((here, behavior))
@@ -1145,6 +1155,32 @@ class Explorer:
         self.split.append(pair)
         self.on_event(ExploreEvent("split", self.activations, "cf", (pair[0], "cf", pair[1]),
                                    detail=f"doors {abs(gap):.2f} m apart by odometry"))
+
+    def _drop_hall_doors(self) -> None:
+        """Drop each door point marked only by a picture now known as a hall mouth's, from which no
+        office was entered or left and every io tried failed, and let its cf predecessor try its cf
+        again (see DROP_HALL_DOORS): that cf ignores the hall's picture at the side now and goes on to
+        the mouth.  The robot's belief that it is at such a point becomes the predecessor."""
+        if not DROP_HALL_DOORS:
+            return
+        g, halls = self.rec.graph, self._hall_pictures()
+        for node, a in list(g.nodes(data=True)):
+            doors = a.get("doors") or {}
+            if a.get("kind") != "point" or len(doors) != 1 or next(iter(doors)) not in halls:
+                continue
+            ios = {"iol" if side == "left" else "ior" for side in doors.values()}
+            into = [(u, b) for u, _, b in g.in_edges(node, data="behavior")]
+            out = [b for _, _, b in g.out_edges(node, data="behavior")]
+            preds = [u for u, b in into if b == "cf"]
+            if len(preds) != 1 or any(b != "cf" for _, b in into) or any(b != "cf" for b in out):
+                continue
+            if not all(self.io_failed[(node, b)] for b in ios) or self.redone[(preds[0], "cf")] >= REDO_TRIES:
+                continue
+            self.rec.drop(node, preds[0])
+            self.redone[(preds[0], "cf")] += 1
+            self.tries[(preds[0], "cf")] = 0
+            self.impossible.discard((preds[0], "cf"))
+            self.on_event(ExploreEvent("dropped door", self.activations, place=node, detail=preds[0]))
 
     def _cut_doorless(self) -> list[str]:
         """Cut out the door points that only cf led to and from, from which every io was tried and none

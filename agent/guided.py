@@ -264,10 +264,20 @@ class GraphRecorder:
         for pair in (g.nodes[p].get("doors") or {}).items():
             self._after[pair] = next(iter(g.nodes[q]["doors"].items()))
 
+    def drop(self, node: str, into: str) -> None:
+        """Remove ``node``, found to be no place (a hall's picture taken for an office door's); its
+        name now means ``into``, and its door pairs name nothing."""
+        node = self.resolve(node)
+        for pair in (self.graph.nodes[node].get("doors") or {}).items():
+            if pair in self._doors and self.resolve(self._doors[pair]) == node:
+                del self._doors[pair]
+        self.graph.remove_node(node)
+        self._alias[node] = self.resolve(into)
+
     def _new_point(self, pairs: dict[str, str]) -> str:
         office, side = next(iter(pairs.items()))
         node = f"door-{office}-{side}"
-        while node in self.graph:
+        while node in self.graph or node in self._alias:     # a merged or dropped name means another place
             node += "'"
         self.graph.add_node(node, kind="point", doors={})
         return node

@@ -561,6 +561,33 @@ def test_doors_close_together_are_put_in_door_order_by_odometry():
     assert events[-1].kind == "reordered" and ex.split[-1] == (w, z)
 
 
+def test_a_door_point_marked_by_a_halls_picture_is_dropped_and_its_cf_tried_again():
+    """A hall's side picture passed before pd said hall made door point q; its io failed.  Once that
+    picture names a hall mouth, q goes, the robot believing it is at q is at p, and p's cf is untried
+    again (once); a door point an office was entered from stays."""
+    events = []
+    ex = Explorer(_NoBody(), on_event=events.append)
+    rec = ex.rec
+    p, q = rec.door({"L4": "left"}), rec.door({"L6": "right"})
+    rec.add(p, "cf", q)
+    ex.tries[(p, "cf")] = 1
+    ex.io_failed[(q, "ior")] = 1
+    ex._drop_hall_doors()
+    assert q in rec.graph                                   # L6 not known as a hall yet
+    rec.place("L6", "hall", landmark="L6")
+    ex._drop_hall_doors()
+    assert q not in rec.graph and rec.resolve(q) == p and (p, "cf") in ex._todo()
+    assert [e.kind for e in events] == ["dropped door"]
+    assert rec.door({"L6": "right"}) != p                    # its pair names nothing now
+    r, s = rec.door({"L9": "left"}), rec.door({"L7": "right"})
+    rec.add(r, "cf", s)
+    rec.add(s, "ior", ex._office("L7"))
+    rec.place("L7", "hall", landmark="L7")
+    ex.io_failed[(s, "ior")] = 1
+    ex._drop_hall_doors()
+    assert s in rec.graph                                   # an office was entered from it: a door
+
+
 def test_the_exploration_benchmark_judges_each_split_by_the_ground_truth():
     import importlib.util
 
