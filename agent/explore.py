@@ -1156,25 +1156,36 @@ class Explorer:
         self.on_event(ExploreEvent("split", self.activations, "cf", (pair[0], "cf", pair[1]),
                                    detail=f"doors {abs(gap):.2f} m apart by odometry"))
 
+    def _doorless(self) -> list[str]:
+        """Door points that only cf led to and from, from which every io was tried and none entered an
+        office (io failures counted under the names the points have now)."""
+        g, failed = self.rec.graph, Counter()
+        for (node, b), n in self.io_failed.items():
+            failed[(self.rec.resolve(node), b)] += n
+        out = []
+        for node, a in g.nodes(data=True):
+            if a.get("kind") != "point" or not a.get("doors"):
+                continue
+            if not all(failed[(node, "iol" if side == "left" else "ior")] for side in a["doors"].values()):
+                continue
+            if all(b == "cf" for _, _, b in list(g.in_edges(node, data="behavior")) + list(g.out_edges(node, data="behavior"))):
+                out.append(node)                  # else entered from, or reached by leaving an office: a door
+        return out
+
     def _drop_hall_doors(self) -> None:
-        """Drop each door point marked only by a picture now known as a hall mouth's, from which no
-        office was entered or left and every io tried failed, and let its cf predecessor try its cf
-        again (see DROP_HALL_DOORS): that cf ignores the hall's picture at the side now and goes on to
-        the mouth.  The robot's belief that it is at such a point becomes the predecessor."""
+        """Drop each doorless point (``_doorless``) marked only by a picture now known as a hall mouth's
+        and let its cf predecessor try its cf again (see DROP_HALL_DOORS): that cf ignores the hall's
+        picture at the side now and goes on to the mouth.  The robot's belief that it is at such a
+        point becomes the predecessor."""
         if not DROP_HALL_DOORS:
             return
         g, halls = self.rec.graph, self._hall_pictures()
-        for node, a in list(g.nodes(data=True)):
-            doors = a.get("doors") or {}
-            if a.get("kind") != "point" or len(doors) != 1 or next(iter(doors)) not in halls:
+        for node in self._doorless():
+            doors = g.nodes[node]["doors"]
+            preds = [u for u, _, b in g.in_edges(node, data="behavior") if b == "cf"]
+            if len(doors) != 1 or next(iter(doors)) not in halls or len(preds) != 1:
                 continue
-            ios = {"iol" if side == "left" else "ior" for side in doors.values()}
-            into = [(u, b) for u, _, b in g.in_edges(node, data="behavior")]
-            out = [b for _, _, b in g.out_edges(node, data="behavior")]
-            preds = [u for u, b in into if b == "cf"]
-            if len(preds) != 1 or any(b != "cf" for _, b in into) or any(b != "cf" for b in out):
-                continue
-            if not all(self.io_failed[(node, b)] for b in ios) or self.redone[(preds[0], "cf")] >= REDO_TRIES:
+            if self.redone[(preds[0], "cf")] >= REDO_TRIES:
                 continue
             self.rec.drop(node, preds[0])
             self.redone[(preds[0], "cf")] += 1
@@ -1183,24 +1194,12 @@ class Explorer:
             self.on_event(ExploreEvent("dropped door", self.activations, place=node, detail=preds[0]))
 
     def _cut_doorless(self) -> list[str]:
-        """Cut out the door points that only cf led to and from, from which every io was tried and none
-        entered an office (see CUT_DOORLESS); each cf into one and each cf out of it become one cf.
-        Returns their names."""
-        g, failed = self.rec.graph, Counter()
-        for (node, b), n in self.io_failed.items():
-            failed[(self.rec.resolve(node), b)] += n
-        cut = []
-        for node, a in list(g.nodes(data=True)):
-            if a.get("kind") != "point" or not a.get("doors"):
-                continue
-            out = list(g.out_edges(node, data="behavior"))
-            ios = {"iol" if side == "left" else "ior" for side in a["doors"].values()}
-            if not all(failed[(node, b)] for b in ios):
-                continue
-            if any(b != "cf" for _, _, b in list(g.in_edges(node, data="behavior")) + out):
-                continue                          # entered from, or reached by leaving an office: a door
+        """Cut out the doorless points (``_doorless``: see CUT_DOORLESS); each cf into one and each cf
+        out of it become one cf.  Returns their names."""
+        g, cut = self.rec.graph, []
+        for node in self._doorless():
             before = [u for u, _, b in g.in_edges(node, data="behavior") if b == "cf"]
-            after = [v for _, v, b in out if b == "cf"]
+            after = [v for _, v, b in g.out_edges(node, data="behavior") if b == "cf"]
             g.remove_node(node)
             cut.append(node)
             for u in before:
