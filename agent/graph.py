@@ -2,7 +2,9 @@
 
 A behavioral graph is a ``networkx.DiGraph`` whose nodes are places (offices, halls, junction
 arrivals, corridor points) with a ``kind`` attribute and optional ``name``, and whose edges carry a
-``behavior`` from :data:`agent.vocabulary.BEHAVIORS`.  Two interchange forms:
+``behavior`` from :data:`agent.vocabulary.BEHAVIORS` (a cf edge learned by exploring may also carry
+``same_stop``: two doors that one stop of the robot serves, see :func:`agent.executor.same_stop`).
+Two interchange forms:
 
 * networkx node-link JSON, ``nx.node_link_data(G, edges="links")`` (the maps in
   ``shared/data/zang/maps`` load as they are), and
@@ -94,7 +96,8 @@ def parse_triplet_text(text: str, *, source: str = "<text>") -> nx.DiGraph:
 
 
 def to_triplet_text(graph: nx.DiGraph) -> str:
-    """Serialise as triplet text (loses node attributes other than what ids imply)."""
+    """Serialise as triplet text (loses node attributes other than what ids imply, and edge attributes
+    other than the behavior)."""
     header = "# behavioral graph: place behavior place\n"
     return header + "".join(f"{a} {b} {c}\n" for a, b, c in triplets(graph))
 
