@@ -149,7 +149,7 @@ def explore_building(seed: int, offices: int = DEFAULT_OFFICES, start: str = "O1
                  offices=offices, start=start, stopped_by=res.stopped_by, untried=res.untried,
                  failed=res.failed, conflicts=res.conflicts, landmarks_written=len(res.memory),
                  landmark_places=table, cut=res.cut, merged=[list(m) for m in res.merged],
-                 split=[list(m) for m in res.split])
+                 split=[list(m) for m in res.split], skipped=[list(m) for m in res.skipped])
     if res.uncut is not None:
         before = score_graph(res.uncut, truth, table) if res.cut else score     # nothing cut: the same graph
         score["before_cut"] = {k: before[k] for k in ("precision", "recall", "edges")}
@@ -187,6 +187,9 @@ def _print_event(e) -> None:
     elif e.kind == "merged":
         u, _, v = e.triplet
         print(f"  {e.index:4d} merged {v} into {u}: facing doors ({e.detail})", flush=True)
+    elif e.kind == "skipped door":
+        u, _, v = e.triplet
+        print(f"  {e.index:4d} skipped door: cf {u} -> {v} (not -> {e.place}; {e.detail})", flush=True)
     elif e.kind in ("split", "reordered"):
         u, _, v = e.triplet
         how = "split into" if e.kind == "split" else "put in door order:"

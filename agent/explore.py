@@ -47,6 +47,9 @@ How it recognises places (all from images):
   two doors odometry puts 0.75 m or more apart becomes two in door order, and two points whose doors
   come in the other order are swapped (``_split_facing``, SPLIT_FACING); the cf between the pair is
   ``same_stop`` (one stop serves both).
+* a door passed without its picture seen: the cf from the point before ends at the point after, as
+  a later cf from the skipped door does; the longer of two such cf (own odometry) is made to end at
+  the other's start (``_skipped_door``, SKIPPED_DOOR).
 
 Names: offices ``office-L3`` (by the picture beside their door), door points ``door-L3-left``
 (the door of ``office-L3`` on the robot's left), hall mouths and junction arrivals by their picture
@@ -220,6 +223,14 @@ SPLIT_FACING = True
 # it failed) is dropped and its predecessor's cf tried again, which now ignores the picture at the
 # side (``_drop_hall_doors``; ``_cut_doorless`` does the same on the finished graph, too late).
 DROP_HALL_DOORS = True
+# A door passed without its picture being seen: the cf from the door point before it ends at the
+# point after it, and a later cf from the skipped door ends there too (eval 1000005, 1000007, 1000016:
+# a hall mouth followed both a door and the door before it).  The ground truth has one cf predecessor
+# per decision point, and both cf stop by the same rule at the same place, so the longer one (by own
+# odometry) started before the other's start: it is made to end there instead (``_skipped_door``),
+# when the two differ by SKIPPED_DOOR_M or more and the nearer start has no cf predecessor yet.
+SKIPPED_DOOR = True
+SKIPPED_DOOR_M = 1.5
 IO_TURN_DEG = 45.0
 IO_NEAR_M = 0.4                     # forward travel below this: the door was beside the robot ...
 IO_TURN_LEAD_M = (0.13, 0.43)       # ... and the door this much further on (below IO_NEAR_M, above it;
@@ -404,7 +415,8 @@ class ExploreEvent:
     exits, ``detail``), "start picture" (``place``: where looking for the start office's picture
     ended; ``ok``: it was found), "dropped" (``triplet``: an edge a plan failed over, to be tried
     again), "cut" (``place``: a door point without an office, cut out at the end), "merged"
-    (``triplet``: two door points found to be one, ``_merge_facing``)."""
+    (``triplet``: two door points found to be one, ``_merge_facing``), "skipped door" (``triplet``: the cf
+    that now ends at a door point its run passed unseen, ``place``: where it ended before)."""
     kind: str
     index: int
     behavior: str = ""
@@ -431,6 +443,7 @@ class ExploreResult:
     uncut: nx.DiGraph | None = None                 # the graph before that cut (benchmarks score both)
     merged: list[tuple[str, str]] = field(default_factory=list)   # (kept, dropped) door points (MERGE_FACING)
     split: list[tuple[str, str]] = field(default_factory=list)    # (first, second) door points (SPLIT_FACING)
+    skipped: list[tuple[str, str]] = field(default_factory=list)  # cf made to end at a skipped door (SKIPPED_DOOR)
 
 
 class TurnOdometer:
@@ -497,6 +510,8 @@ class Explorer:
         self.merged: list[tuple[str, str]] = []  # door points merged by _merge_facing (kept, dropped)
         self.door_at: dict[tuple[str, str], str] = {}   # (office key, side) -> the point door_m was measured at
         self.split: list[tuple[str, str]] = []   # door points put in door order (first, second; SPLIT_FACING)
+        self.cf_m: list[tuple[str, str, float]] = []   # open cf recorded: from, to, metres driven
+        self.inserted: list[tuple[str, str, str]] = []  # (far start, skipped door point, end): _skipped_door
 
     # ---------------------------------------------------------------- budget
     def _spent(self) -> str | None:
@@ -835,6 +850,7 @@ class Explorer:
                 result = self.rec.add(here, "cf", node)
                 if came_by == "cf" and end.kind == "door":
                     self._cf_run(here, end.metres, result)
+                self._skipped_door(here, self.rec.resolve(result), end.metres)
             else:
                 why = f"{end.kind} after {end.steps} steps" + (" at the place it started" if node else "")
             if result is None and end.kind == "dead end":
@@ -1136,6 +1152,56 @@ class Explorer:
                 self.on_event(ExploreEvent("reordered", self.activations, "cf", (q, "cf", p),
                                            detail=f"doors {gap:+.2f} m apart by odometry"))
 
+    def _cf_metres(self, u: str, v: str) -> float | None:
+        """Own odometry of the last open cf recorded from ``u`` to ``v`` (names as they are now); None for
+        a cf made by ``_skipped_door`` (a difference of two runs: on eval 1000010 a second insertion
+        built on one put a door point into the wrong corridor)."""
+        u, v = self.rec.resolve(u), self.rec.resolve(v)
+        return next((m for a, b, m in reversed(self.cf_m)
+                     if self.rec.resolve(a) == u and self.rec.resolve(b) == v), None)
+
+    def _stop_first(self, node: str) -> str:
+        """The first of the door points that share a stop with ``node`` (``same_stop`` cf into it)."""
+        g, seen = self.rec.graph, {node}
+        while True:
+            u = next((u for u, _, d in g.in_edges(node, data=True) if d.get("same_stop")), None)
+            if u is None or u in seen:
+                return node
+            node = u
+            seen.add(u)
+
+    def _skipped_door(self, here: str, end: str, metres: float) -> None:
+        """A cf from ``here`` just ended at ``end`` after ``metres``: if another point's cf ends there
+        too, SKIPPED_DOOR_M or more longer or shorter, the longer one passed the other's start without
+        seeing its picture; it now ends at that start (see SKIPPED_DOOR)."""
+        here = self.rec.resolve(here)
+        self.cf_m.append((here, end, metres))
+        if not SKIPPED_DOOR or end not in self.rec.graph:
+            return
+        g = self.rec.graph
+        for other, _, d in list(g.in_edges(end, data=True)):
+            if other == here or d["behavior"] != "cf" or d.get("same_stop") or not g.has_edge(here, end):
+                continue
+            theirs = self._cf_metres(other, end)
+            if theirs is None or abs(theirs - metres) < SKIPPED_DOOR_M:
+                continue
+            far, near = (here, other) if metres > theirs else (other, here)
+            near = self._stop_first(near)
+            if near == far or g.nodes[near].get("kind") != "point" or not g.nodes[near].get("doors") \
+                    or g.nodes[far].get("kind") != "point":
+                continue                          # the skipped start is a door point; the far one a point
+            if any(b == "cf" and u != far for u, _, b in g.in_edges(near, data="behavior")) \
+                    or any(b == "cf" and v != end for _, v, b in g.out_edges(far, data="behavior")):
+                continue
+            g.remove_edge(far, end)
+            if not g.has_edge(far, near):
+                self.rec.add(far, "cf", near)
+            self.inserted.append((far, near, end))
+            self.on_event(ExploreEvent("skipped door", self.activations, "cf", (far, "cf", near),
+                                       place=end, detail=f"cf to {end} {max(metres, theirs):.1f} m from "
+                                       f"{far}, {min(metres, theirs):.1f} m from {near}"))
+            return
+
     def _split_facing(self, node: str) -> None:
         """Split door point ``node`` into two in door order when its two doors (one on each side, both
         measured from this point) are MERGE_DISTANCE or more apart by odometry (see SPLIT_FACING)."""
@@ -1255,4 +1321,5 @@ class Explorer:
         untried = [f"{n} {b}" for n, b in self._todo()]
         failed = sorted(f"{n} {b}" for n, b in self.impossible if n not in cut)
         return ExploreResult(self.rec.graph, self.memory, self.activations, self.steps, untried, failed,
-                             list(self.rec.conflicts), stopped, cut, uncut, list(self.merged), list(self.split))
+                             list(self.rec.conflicts), stopped, cut, uncut, list(self.merged), list(self.split),
+                             [(self.rec.resolve(u), self.rec.resolve(v)) for u, v, _ in self.inserted])

@@ -71,12 +71,13 @@ def _missions(score: dict, k: int, seed: int) -> dict:
     return out
 
 
-def split_right(score: dict) -> int:
+def split_right(score: dict, key: str = "split") -> int:
     """How many of the door points the explorer put in door order (``split``: first, second) stand for
-    two ground-truth decision points joined by a cf that way."""
+    two ground-truth decision points joined by a cf that way; ``key="skipped"``: of the cf it made to
+    end at a door passed unseen (SKIPPED_DOOR), how many are ground-truth cf edges."""
     truth, match = score["_objects"]["truth"], score["match"]
     ok = 0
-    for a, b in score.get("split", []):
+    for a, b in score.get(key, []):
         u, v = match.get(a), match.get(b)
         ok += bool(u and v and truth.has_edge(u, v) and truth.edges[u, v]["behavior"] == "cf")
     return ok
@@ -145,6 +146,7 @@ def main(argv=None) -> int:
                    missing_places=len(s["missing_places"]), spurious_places=len(s["spurious_places"]),
                    per_behavior=s["per_behavior"], cut=s.get("cut", []), before_cut=s.get("before_cut"),
                    merged=len(s.get("merged", [])), split=len(s.get("split", [])), split_right=split_right(s),
+                   skipped=len(s.get("skipped", [])), skipped_right=split_right(s, "skipped"),
                    cf_by_picture_gap=cf_by_picture_gap(s["_objects"]["plan"], s["_objects"]["truth"],
                                                        s["missing_edges"]))
         if args.missions:
@@ -178,6 +180,8 @@ def main(argv=None) -> int:
     summary["door_points_merged"] = sum(r["merged"] for r in rows)      # facing doors made one (MERGE_FACING)
     summary["door_points_split"] = sum(r["split"] for r in rows)        # close doors put in door order (SPLIT_FACING)
     summary["splits_right"] = sum(r["split_right"] for r in rows)       # ... of them a true pair in the true order
+    summary["skipped_doors"] = sum(r["skipped"] for r in rows)          # cf made to end at a door it passed unseen
+    summary["skipped_right"] = sum(r["skipped_right"] for r in rows)    # ... of them a ground-truth cf edge
     if all(r["before_cut"] for r in rows):          # the same exploration without cutting door points out
         precision, recall = _pooled([r["before_cut"] for r in rows])
         summary["before_cut"] = {"precision": precision, "recall": recall,

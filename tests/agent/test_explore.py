@@ -561,6 +561,50 @@ def test_doors_close_together_are_put_in_door_order_by_odometry():
     assert events[-1].kind == "reordered" and ex.split[-1] == (w, z)
 
 
+def test_a_door_passed_unseen_is_put_between_by_the_longer_cf():
+    """Hall mouth H followed both door point a (cf 6.0 m) and b (cf 2.5 m): a's cf passed b's picture
+    unseen and now ends at b; cf lengths within SKIPPED_DOOR_M, or a start that already follows a
+    point, leave the two as they are."""
+    from agent.explore import SKIPPED_DOOR_M
+    events = []
+    ex = Explorer(_NoBody(), on_event=events.append)
+    rec = ex.rec
+    a, b = rec.door({"L1": "left"}), rec.door({"L2": "right"})
+    h = rec.place("L3", "hall", landmark="L3")
+    rec.add(a, "cf", h)
+    ex._skipped_door(a, h, 6.0)
+    assert rec.graph.has_edge(a, h) and not events           # one cf into H: nothing to say
+    rec.add(b, "cf", h)
+    ex._skipped_door(b, h, 2.5)
+    g = rec.graph
+    assert g.has_edge(a, b) and g.has_edge(b, h) and not g.has_edge(a, h)
+    assert [e.kind for e in events] == ["skipped door"] and ex.inserted == [(a, b, h)]
+    assert ex._cf_metres(a, b) is None                       # not measured: no ground for another insertion
+    c, d = rec.door({"L4": "left"}), rec.door({"L5": "left"})
+    k = rec.place("L6", "hall", landmark="L6")
+    rec.add(c, "cf", k)
+    ex._skipped_door(c, k, 4.0)
+    rec.add(d, "cf", k)
+    ex._skipped_door(d, k, 4.0 - SKIPPED_DOOR_M + 0.1)       # too close to tell: a conflict, kept
+    assert g.has_edge(c, k) and g.has_edge(d, k) and len(events) == 1
+    e, f = rec.door({"L7": "right"}), rec.door({"L8": "right"})
+    m = rec.place("L9", "hall", landmark="L9")
+    rec.add(e, "cf", m)
+    ex._skipped_door(e, m, 8.0)
+    rec.add(rec.door({"L10": "left"}), "cf", f)             # f already follows another point
+    rec.add(f, "cf", m)
+    ex._skipped_door(f, m, 2.0)
+    assert g.has_edge(e, m) and g.has_edge(f, m) and len(events) == 1
+    x, y1, y2 = rec.door({"L11": "left"}), rec.door({"L12": "left"}), rec.door({"L13": "right"})
+    n = rec.place("L14", "hall", landmark="L14")
+    g.add_edge(y1, y2, behavior="cf", same_stop=True)        # y1 and y2: doors close together, one stop
+    rec.add(x, "cf", n)
+    ex._skipped_door(x, n, 7.0)
+    rec.add(y2, "cf", n)
+    ex._skipped_door(y2, n, 3.0)
+    assert g.has_edge(x, y1) and not g.has_edge(x, n) and ex.inserted[-1] == (x, y1, n)
+
+
 def test_a_door_point_marked_by_a_halls_picture_is_dropped_and_its_cf_tried_again():
     """A hall's side picture passed before pd said hall made door point q; its io failed.  Once that
     picture names a hall mouth, q goes, the robot believing it is at q is at p, and p's cf is untried
@@ -602,6 +646,8 @@ def test_the_exploration_benchmark_judges_each_split_by_the_ground_truth():
     score = {"_objects": {"truth": truth}, "match": {"p": "EO8r", "q": "EO7r", "o": "O7"},
              "split": [["p", "q"], ["q", "p"], ["q", "o"], ["p", "x"]]}
     assert mod.split_right(score) == 1          # only p then q is a true pair of points in the true order
+    score["skipped"] = [["p", "q"], ["q", "o"]]
+    assert mod.split_right(score, "skipped") == 1   # q -> o is an iol in the truth, not a cf
 
 
 def test_the_belief_benchmark_sorts_recorded_edges_by_cause():
