@@ -1190,7 +1190,7 @@ class Explorer:
             if near == far or g.nodes[near].get("kind") != "point" or not g.nodes[near].get("doors") \
                     or g.nodes[far].get("kind") != "point":
                 continue                          # the skipped start is a door point; the far one a point
-            if any(b == "cf" and u != far for u, _, b in g.in_edges(near, data="behavior")) \
+            if self.rec._cf_from_others(near, far) \
                     or any(b == "cf" and v != end for _, v, b in g.out_edges(far, data="behavior")):
                 continue
             g.remove_edge(far, end)
