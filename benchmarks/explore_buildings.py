@@ -71,10 +71,10 @@ def _missions(score: dict, k: int, seed: int) -> dict:
     return out
 
 
-def split_right(score: dict, key: str = "split") -> int:
-    """How many of the door points the explorer put in door order (``split``: first, second) stand for
-    two ground-truth decision points joined by a cf that way; ``key="skipped"``: of the cf it made to
-    end at a door passed unseen (SKIPPED_DOOR), how many are ground-truth cf edges."""
+def true_cf_pairs(score: dict, key: str) -> int:
+    """How many of the (u, v) pairs of learned places under ``score[key]`` stand for two ground-truth
+    places joined by a cf that way: ``split``, the door points put in door order (first, second);
+    ``skipped``, the cf made to end at a door passed unseen (SKIPPED_DOOR)."""
     truth, match = score["_objects"]["truth"], score["match"]
     ok = 0
     for a, b in score.get(key, []):
@@ -145,8 +145,8 @@ def main(argv=None) -> int:
         row.update(edges=s["edges"], untried=len(s["untried"]), failed=len(s["failed"]),
                    missing_places=len(s["missing_places"]), spurious_places=len(s["spurious_places"]),
                    per_behavior=s["per_behavior"], cut=s.get("cut", []), before_cut=s.get("before_cut"),
-                   merged=len(s.get("merged", [])), split=len(s.get("split", [])), split_right=split_right(s),
-                   skipped=len(s.get("skipped", [])), skipped_right=split_right(s, "skipped"),
+                   merged=len(s.get("merged", [])), split=len(s.get("split", [])), split_right=true_cf_pairs(s, "split"),
+                   skipped=len(s.get("skipped", [])), skipped_right=true_cf_pairs(s, "skipped"),
                    cf_by_picture_gap=cf_by_picture_gap(s["_objects"]["plan"], s["_objects"]["truth"],
                                                        s["missing_edges"]))
         if args.missions:

@@ -645,9 +645,9 @@ def test_the_exploration_benchmark_judges_each_split_by_the_ground_truth():
     truth.add_edge("EO7r", "O7", behavior="iol")
     score = {"_objects": {"truth": truth}, "match": {"p": "EO8r", "q": "EO7r", "o": "O7"},
              "split": [["p", "q"], ["q", "p"], ["q", "o"], ["p", "x"]]}
-    assert mod.split_right(score) == 1          # only p then q is a true pair of points in the true order
+    assert mod.true_cf_pairs(score, "split") == 1          # only p then q is a true pair of points in the true order
     score["skipped"] = [["p", "q"], ["q", "o"]]
-    assert mod.split_right(score, "skipped") == 1   # q -> o is an iol in the truth, not a cf
+    assert mod.true_cf_pairs(score, "skipped") == 1   # q -> o is an iol in the truth, not a cf
 
 
 def test_the_belief_benchmark_sorts_recorded_edges_by_cause():
