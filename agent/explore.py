@@ -1179,8 +1179,10 @@ class Explorer:
         if not SKIPPED_DOOR or end not in self.rec.graph:
             return
         g = self.rec.graph
+        if not g.has_edge(here, end):
+            return                                # the recorder kept an earlier end (a conflict)
         for other, _, d in list(g.in_edges(end, data=True)):
-            if other == here or d["behavior"] != "cf" or d.get("same_stop") or not g.has_edge(here, end):
+            if other == here or d["behavior"] != "cf" or d.get("same_stop"):
                 continue
             theirs = self._cf_metres(other, end)
             if theirs is None or abs(theirs - metres) < SKIPPED_DOOR_M:
