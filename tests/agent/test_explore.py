@@ -162,6 +162,23 @@ def test_after_a_door_the_cf_goes_on_and_the_look_comes_back_to_where_it_stood()
     assert sum(forward) == pytest.approx(0.0, abs=1e-9)
 
 
+def test_a_cf_right_after_an_oo_backs_up_first_and_only_then():
+    """After an oo the robot stands past pictures close ahead at the side, which a cf from there
+    never sees pass: it backs BACK_AFTER_OO_M along the corridor first (a straight move backwards,
+    no turn).  After a cf it sets off at once."""
+    from agent.explore import BACK_AFTER_OO_M, CONTROL_DT, LOOK_SPEED
+    n = round(BACK_AFTER_OO_M / (LOOK_SPEED * CONTROL_DT))
+    for came_by, backs in (("oor", n), ("cf", 0)):
+        body = _LogBody()
+        ex = Explorer(body)
+        here = ex.rec.door({"L1": "left"})
+        ex.came_by = came_by
+        ex._try(here, "cf")                   # blank frames: the cf stops as a dead end, nothing recorded
+        lead = next(k for k, c in enumerate(body.commands) if c != (-LOOK_SPEED, 0.0, 0.0))
+        assert lead == backs and len(body.commands) > backs
+        assert ex.cf_m == [] and (here, "cf") in ex.impossible
+
+
 def test_the_hall_survey_finds_the_exits_of_each_mouth_and_turns_back():
     """At each mouth of a T-shaped hall the survey keeps only the ch behaviors whose exits exist (the
     pictures on the side walls face the exits opposite them; the far one hangs centred where no exit
