@@ -50,6 +50,8 @@ How it recognises places (all from images):
 * a door passed without its picture seen: the cf from the point before ends at the point after, as
   a later cf from the skipped door does; the longer of two such cf (own odometry) is made to end at
   the other's start (``_skipped_door``, SKIPPED_DOOR).
+* after an oo the robot stands past the pictures that hang close ahead of it at the side, which
+  would never pass in view: the cf from there first backs ``BACK_AFTER_OO_M`` along the corridor.
 
 Names: offices ``office-L3`` (by the picture beside their door), door points ``door-L3-left``
 (the door of ``office-L3`` on the robot's left), hall mouths and junction arrivals by their picture
@@ -233,11 +235,11 @@ SKIPPED_DOOR = True
 SKIPPED_DOOR_M = 1.5
 # After an oo the robot stands about 1.4 m past its door (executor.CF_START_AHEAD_M), past pictures
 # that hang up to ~1.3 m ahead at the side, which a cf from there never sees pass: with the floor
-# plans' picture placement, the cf from a third of the oo door points then skips the next door (a
-# geometry count over the 20 eval + 6 val buildings gave 140 of 240 next doors missed, 56 seen beyond;
-# 13 of 16 skip-one cf edges in 8 eval graphs started at an oo's door point).  Backing this far
-# along the corridor before that cf puts them in view again; the facing door's picture (one stop
-# with the start's) mostly stays out of view (the same count: 50 missed, 2 false stops at 1.5 m).
+# plans' picture placement, the first cf after most oo then skips the next door (of 240 oo on the
+# 20 eval + 6 val plans whose next place is a door, 140 skip it: benchmarks/oo_dead_zone.py; 13 of 16
+# skip-one cf edges in 8 eval graphs started at an oo's door point).  Backing this far along the
+# corridor before that cf puts those pictures in view (50 skip), while the picture of a door that
+# shares the start's stop stays out of it (none; 5 at 2.0 m).
 BACK_AFTER_OO_M = 1.5
 IO_TURN_DEG = 45.0
 IO_NEAR_M = 0.4                     # forward travel below this: the door was beside the robot ...

@@ -736,3 +736,21 @@ def test_leaving_a_hall_from_its_corners_ends_in_a_corridor():
             assert plan.place_type_at(x, y) == "corridor", (sx, sy)
     finally:
         world.close()
+
+
+def test_the_dead_zone_count_finds_the_door_a_cf_after_an_oo_skips():
+    """benchmarks/oo_dead_zone.py on eval plan 1000016: O2's door is 1 m past O1's on the other wall,
+    its picture 1.25 m behind a robot that left O1 northwards; a cf from there skips it to the hall
+    unless the robot backs more than 2.7 m first.  Backing 1.5 m finds more next doors than not."""
+    import importlib.util
+
+    from sim.floorplan import generate
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / "oo_dead_zone.py"
+    spec = importlib.util.spec_from_file_location("oo_dead_zone", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    plan = generate(1000016, 8)
+    stops = {back: mod.first_stops(plan, 1.4, back, 1.45) for back in (0.0, 1.5, 3.0)}
+    assert [stops[b][("O1", "r")] for b in (0.0, 1.5, 3.0)] == ["skips to the corridor's end"] * 2 + ["right"]
+    right = {b: sum(how == "right" for how in s.values()) for b, s in stops.items()}
+    assert right[1.5] > right[0.0] and len(stops[0.0]) == len(stops[1.5])
