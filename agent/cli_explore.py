@@ -190,6 +190,8 @@ def _print_event(e) -> None:
     elif e.kind == "skipped door":
         u, _, v = e.triplet
         print(f"  {e.index:4d} skipped door: cf {u} -> {v} (not -> {e.place}; {e.detail})", flush=True)
+    elif e.kind == "misnamed hall":
+        print(f"  {e.index:4d} new hall mouth {e.place}: its picture was taken for another's ({e.detail})", flush=True)
     elif e.kind in ("split", "reordered"):
         u, _, v = e.triplet
         how = "split into" if e.kind == "split" else "put in door order:"

@@ -52,6 +52,10 @@ How it recognises places (all from images):
   the other's start (``_skipped_door``, SKIPPED_DOOR).
 * after an oo the robot stands past the pictures that hang close ahead of it at the side, which
   would never pass in view: the cf from there first backs ``BACK_AFTER_OO_M`` along the corridor.
+* a picture named as one it cannot be is written as a new one (``Sighting.fresh``): the cf's start's
+  own picture passing far into the cf (MARK_PASS_M), a known hall mouth whose survey finds other
+  exits (HALL_EXITS_CHECK), a door's picture that only frontal views name, as a hall mouth's
+  (HALL_NAMED_DOOR_NEW).
 
 Names: offices ``office-L3`` (by the picture beside their door), door points ``door-L3-left``
 (the door of ``office-L3`` on the robot's left), hall mouths and junction arrivals by their picture
@@ -232,6 +236,17 @@ DROP_HALL_DOORS = True
 # odometry) started before the other's start: it is made to end there instead (``_skipped_door``),
 # when the two differ by SKIPPED_DOOR_M or more and the nearer start has no cf predecessor yet.
 SKIPPED_DOOR = True
+# A hall mouth's exits tell it from the hall's other mouths: in a T-shaped hall each of the three has
+# its own pair.  A known hall picture at a cf's end is surveyed again (_survey_hall), and exits that
+# differ from the known mouth's mean the picture was another mouth's, taken for that one (1000004's
+# east mouth for its north one, 1000007's east for its south: designs of the same colours).
+HALL_EXITS_CHECK = True
+# A picture passed at the side whose passing views named no known place, but whose frontal views name
+# a hall mouth's, is an office's taken for that hall picture (a hall's own side picture passing is
+# named by its passing views and is not a door, see _open_cf): 1000005's O6, green on cyan like its
+# hall's south picture, made a door point and an office named by the hall's picture, which missions
+# to O6 could not find.  It is written as a new picture.
+HALL_NAMED_DOOR_NEW = True
 SKIPPED_DOOR_M = 1.5
 # After an oo the robot stands about 1.4 m past its door (executor.CF_START_AHEAD_M), past pictures
 # that hang up to ~1.3 m ahead at the side, which a cf from there never sees pass: with the floor
@@ -241,6 +256,11 @@ SKIPPED_DOOR_M = 1.5
 # corridor before that cf puts those pictures in view (50 skip), while the picture of a door that
 # shares the start's stop stays out of it (none; 5 at 2.0 m).
 BACK_AFTER_OO_M = 1.5
+# A cf's start's own pictures (``ignore`` of _open_cf) pass, if at all, within its first metre; one
+# named so that passes this far on is another picture taken for it, written as new (eval 1000014,
+# where O2's door points were never found before: recall 71 -> 90%; O2's picture is blue on black,
+# that of its neighbour on the wall, the start office O1, black on blue).
+MARK_PASS_M = 2.5
 IO_TURN_DEG = 45.0
 IO_NEAR_M = 0.4                     # forward travel below this: the door was beside the robot ...
 IO_TURN_LEAD_M = (0.13, 0.43)       # ... and the door this much further on (below IO_NEAR_M, above it;
@@ -351,6 +371,7 @@ class Sighting:
     votes: Counter = field(default_factory=Counter)
     steps: list[int] = field(default_factory=list)                       # the robot's step count at each view
     sizes: list[int] = field(default_factory=list)                       # picture regions in each view
+    fresh: bool = False                         # taken for a picture it cannot be: written as new
 
 
 class Tracker:
@@ -426,7 +447,8 @@ class ExploreEvent:
     ended; ``ok``: it was found), "dropped" (``triplet``: an edge a plan failed over, to be tried
     again), "cut" (``place``: a door point without an office, cut out at the end), "merged"
     (``triplet``: two door points found to be one, ``_merge_facing``), "skipped door" (``triplet``: the cf
-    that now ends at a door point its run passed unseen, ``place``: where it ended before)."""
+    that now ends at a door point its run passed unseen, ``place``: where it ended before), "misnamed
+    hall" (``place``: a new hall mouth whose picture was taken for a known mouth's of other exits)."""
     kind: str
     index: int
     behavior: str = ""
@@ -602,8 +624,11 @@ class Explorer:
                     s = self._hall_sighting(look, tracker)
                 return CfEnd("hall", [s] if s.views else [], k, metres)
             seen = tracker.update(look, self.steps)
-            if seen is not None and (_majority(seen.votes) in ignore
-                                     or (seen.side in ("left", "right") and _recognised(seen.votes) in halls)):
+            if seen is not None and _majority(seen.votes) in ignore and seen.side in ("left", "right") \
+                    and metres >= MARK_PASS_M:
+                seen.fresh = True                     # the start's own picture cannot pass this far on
+            elif seen is not None and (_majority(seen.votes) in ignore
+                                       or (seen.side in ("left", "right") and _recognised(seen.votes) in halls)):
                 seen = None
             if seen is not None and sum(t == "hall" for t in types) >= 2:
                 if FAR_PICTURE and seen.side in ("left", "right"):
@@ -750,12 +775,13 @@ class Explorer:
     def _name_of(self, s: Sighting) -> str:
         """The memory place of a sighting: the known picture its votes name (``_recognised``), else the
         one its frontal views name, else a new place written from its views."""
-        if known := _recognised(s.votes):
+        if not s.fresh and (known := _recognised(s.votes)):
             return known
         more, at = [], []
         if s.side in ("left", "right"):            # passing views are oblique: look at it face on first
             more, at, votes = self._look_at(s.side)
-            if known := _recognised(votes):
+            known = _recognised(votes)
+            if known and not s.fresh and not (HALL_NAMED_DOOR_NEW and known in self._hall_pictures()):
                 return known
         self._names += 1
         name = f"L{self._names}"
@@ -771,8 +797,10 @@ class Explorer:
                                    regions=[v[1] for v in views]))
         return name
 
-    def _node_of(self, end: CfEnd) -> str | None:
-        """The graph place an open-ended cf ended at (creating it if new); None if nothing names it."""
+    def _node_of(self, end: CfEnd, survey: bool = False) -> str | None:
+        """The graph place an open-ended cf ended at (creating it if new); None if nothing names it.
+        ``survey``: a known hall mouth is surveyed again, and one whose exits come out otherwise is
+        another mouth whose picture was taken for the known one's (HALL_EXITS_CHECK)."""
         if end.kind == "door":
             pairs = {self._name_of(s): s.side for s in end.sightings}
             for name in pairs:
@@ -784,6 +812,18 @@ class Explorer:
             if not end.sightings:
                 return self.rec.anonymous(kind, kind)
             name = self._name_of(end.sightings[0])
+            a = self.rec.graph.nodes[name] if name in self.rec.graph else {}
+            if survey and HALL_EXITS_CHECK and end.kind == "hall" and a.get("kind") == "hall" and "exits" in a:
+                exits = " ".join(sorted(self._survey_hall()))
+                if exits != a["exits"]:
+                    s = end.sightings[0]
+                    s.fresh = True
+                    mine = self._name_of(s)
+                    self.on_event(ExploreEvent("misnamed hall", self.activations, place=mine,
+                                               detail=f"exits {exits}, not {name}'s {a['exits']}"))
+                    node = self.rec.place(mine, "hall", landmark=mine)
+                    self.rec.graph.nodes[node]["exits"] = exits
+                    return node
             return self.rec.place(name, kind, landmark=name)
         return None
 
@@ -858,7 +898,7 @@ class Explorer:
             self._straight(-back)
             end = self._open_cf(self._marks(here))
             end.metres = max(0.0, end.metres - back)
-            node = self._surveyed(self._node_of(end))
+            node = self._surveyed(self._node_of(end, survey=True))
             if node is not None and self.rec.resolve(node) != self.rec.resolve(here):
                 result = self.rec.add(here, "cf", node)
                 if came_by == "cf" and end.kind == "door":
@@ -874,7 +914,7 @@ class Explorer:
                 start = self.rec.add(here, behavior, self.rec.anonymous("point", "start"))
                 self.activations += 1
                 end = self._open_cf()
-                node = self._surveyed(self._node_of(end))
+                node = self._surveyed(self._node_of(end, survey=True))
                 result = self.rec.add(start, "cf", node) if node is not None else None
         self._learn_start_office()
         self._drop_hall_doors()

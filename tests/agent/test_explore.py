@@ -179,6 +179,33 @@ def test_a_cf_right_after_an_oo_backs_up_first_and_only_then():
         assert ex.cf_m == [] and (here, "cf") in ex.impossible
 
 
+def test_a_start_picture_passing_far_into_the_cf_is_another_picture(monkeypatch):
+    """A cf ignores its start's own pictures, which pass within its first metre; one named as the
+    start's that passes MARK_PASS_M or more on is another picture taken for it: the cf ends there
+    and the sighting is to be written as new (``fresh``)."""
+    from agent.explore import MARK_PASS_M, Sighting, Tracker
+    class _Moving(_LogBody):                  # frames that change: the cf makes progress
+        def observe(self):
+            from agent.observation import Observation
+            gray = np.random.default_rng(len(self.commands)).integers(0, 255, (120, 160), dtype=np.uint8)
+            return Observation(RGB, gray)
+
+    for at_m, ends in ((0.5, False), (MARK_PASS_M + 0.1, True)):
+        ex = Explorer(_Moving())
+        monkeypatch.setattr(ex, "_behavior", lambda name: _Ahead())           # 0.05 m a step
+        monkeypatch.setattr(ex, "_cf_on", lambda beh, metres: metres)
+        monkeypatch.setattr(ex, "_facing", lambda look, side: [])
+        monkeypatch.setattr(ex.eyes, "look", lambda obs: _look(None))
+        at = round(at_m / 0.05)
+        monkeypatch.setattr(Tracker, "update", lambda self, look, step, at=at: (
+            Sighting("left", votes=Counter({"L1": 3})) if step == at else None))
+        end = ex._open_cf({"L1"})
+        if ends:
+            assert end.kind == "door" and end.sightings[0].fresh and end.steps == at
+        else:
+            assert end.kind == "timeout"         # passed unnoticed: on to the cf's step limit
+
+
 def test_the_hall_survey_finds_the_exits_of_each_mouth_and_turns_back():
     """At each mouth of a T-shaped hall the survey keeps only the ch behaviors whose exits exist (the
     pictures on the side walls face the exits opposite them; the far one hangs centred where no exit
@@ -255,6 +282,50 @@ def test_a_surveyed_hall_mouth_offers_only_its_exits():
     todo = set(ex._todo())
     assert {b for n, b in todo if n == "L5"} == {"chl", "chr"}
     assert {b for n, b in todo if n == "L6"} == {"chs", "chl", "chr"}
+
+
+def test_a_known_hall_picture_at_a_mouth_of_other_exits_is_another_mouths(monkeypatch):
+    """A cf ends at a hall whose picture the memory names L5, the mouth surveyed before as "chl chr":
+    surveyed again, "chr chs" means another mouth of the hall, whose picture was taken for L5's; it is
+    written as a new picture and mouth.  The same exits, or a survey not asked for, keep L5."""
+    from agent.explore import CfEnd, Sighting
+    events = []
+    ex = Explorer(_NoBody(), on_event=events.append)
+    ex.rec.place("L5", "hall", landmark="L5", exits="chl chr")
+    written = []
+
+    def name_of(s):
+        if not s.fresh:
+            return "L5"
+        written.append(s)
+        return "L9"
+    monkeypatch.setattr(ex, "_name_of", name_of)
+    end = lambda: CfEnd("hall", [Sighting("hall", votes=Counter({"L5": 3}))], 40)
+    monkeypatch.setattr(ex, "_survey_hall", lambda: {"chl", "chr"})
+    assert ex._node_of(end(), survey=True) == "L5" and not written
+    monkeypatch.setattr(ex, "_survey_hall", lambda: {"chr", "chs"})
+    assert ex._node_of(end()) == "L5" and not written
+    node = ex._node_of(end(), survey=True)
+    assert node == "L9" and len(written) == 1 and ex.rec.graph.nodes["L9"]["exits"] == "chr chs"
+    assert ex.rec.graph.nodes["L5"]["exits"] == "chl chr" and [e.kind for e in events] == ["misnamed hall"]
+
+
+def test_a_door_picture_whose_frontal_views_name_a_hall_is_written_as_new(monkeypatch):
+    """A picture passed at the side, not known by its passing views: frontal views that name an office
+    picture name it; frontal views that name a hall mouth's picture (a hall's own side picture is
+    known while passing, and not a door) mean an office picture taken for it, written as new."""
+    from agent.explore import Sighting
+    ex = Explorer(_NoBody())
+    ex.rec.place("L5", "hall", landmark="L5", exits="chl chr")
+    ex._names = 5
+    said = {}
+    monkeypatch.setattr(ex, "_look_at", lambda side: ([(RGB, 0)], [0], Counter({said["name"]: 3})))
+    monkeypatch.setattr(ex.memory, "write", lambda *a, **k: None)
+    seen = lambda: Sighting("left", [(RGB, 0)], Counter({None: 2}), [0], [2])
+    said["name"] = "L2"
+    assert ex._name_of(seen()) == "L2"
+    said["name"] = "L5"
+    assert ex._name_of(seen()) == "L6" and ex._names == 6
 
 
 def test_a_walk_runs_a_behavior_the_place_allows():
