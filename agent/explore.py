@@ -624,12 +624,12 @@ class Explorer:
                     s = self._hall_sighting(look, tracker)
                 return CfEnd("hall", [s] if s.views else [], k, metres)
             seen = tracker.update(look, self.steps)
-            if seen is not None and _majority(seen.votes) in ignore and seen.side in ("left", "right") \
-                    and metres >= MARK_PASS_M:
-                seen.fresh = True                     # the start's own picture cannot pass this far on
-            elif seen is not None and (_majority(seen.votes) in ignore
-                                       or (seen.side in ("left", "right") and _recognised(seen.votes) in halls)):
-                seen = None
+            if seen is not None:
+                mark, beside = _majority(seen.votes) in ignore, seen.side in ("left", "right")
+                if mark and beside and metres >= MARK_PASS_M:
+                    seen.fresh = True                 # the start's own picture cannot pass this far on
+                elif mark or (beside and _recognised(seen.votes) in halls):
+                    seen = None
             if seen is not None and sum(t == "hall" for t in types) >= 2:
                 if FAR_PICTURE and seen.side in ("left", "right"):
                     seen = None                       # a hall side wall's picture, leaving the view at the mouth

@@ -13,16 +13,10 @@ from __future__ import annotations
 import argparse
 from collections import Counter
 
+from agent.executor import cf_chain
 from agent.ground_truth import behavioral_graph
 from sim.floorplan import generate
 from sim.splits import building_seed
-
-
-def _cf_chain(truth, node: str) -> list[str]:
-    out = []
-    while (node := next((v for _, v, b in truth.out_edges(node, data="behavior") if b == "cf"), None)) is not None:
-        out.append(node)
-    return out
 
 
 def first_stops(plan, past: float, back: float, view: float) -> dict[tuple[str, str], str]:
@@ -38,7 +32,7 @@ def first_stops(plan, past: float, back: float, view: float) -> dict[tuple[str, 
         for sign, direction in ((1, "r"), (-1, "l")):
             entrance = next(v for _, v, b in truth.out_edges(office.id, data="behavior")
                             if b in ("ool", "oor") and truth.nodes[v]["direction"] == direction)
-            chain = _cf_chain(truth, entrance)
+            chain = cf_chain(truth, entrance)
             if not chain or not truth.nodes[chain[0]].get("doors"):
                 continue
             robot = office.door.s + sign * (past - back)
