@@ -28,6 +28,16 @@ def _feed(cols, sizes=None):
     return out
 
 
+def _benchmark(name: str):
+    """A script of benchmarks/ as a module (they are not a package)."""
+    import importlib.util
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
 def test_tracker_says_where_a_picture_leaves_the_view():
     assert _feed([6, 7, 7, 8]) == [(3, "right")]
     assert _feed([4, 3, 2, 1]) == [(3, "left")]
@@ -721,13 +731,8 @@ def test_a_door_point_marked_by_a_halls_picture_is_dropped_and_its_cf_tried_agai
 
 
 def test_the_exploration_benchmark_judges_each_split_by_the_ground_truth():
-    import importlib.util
-
     import networkx as nx
-    path = Path(__file__).resolve().parents[2] / "benchmarks" / "explore_buildings.py"
-    spec = importlib.util.spec_from_file_location("explore_buildings", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = _benchmark("explore_buildings")
     truth = nx.DiGraph()
     truth.add_edge("EO8r", "EO7r", behavior="cf")
     truth.add_edge("EO7r", "O7", behavior="iol")
@@ -741,11 +746,7 @@ def test_the_exploration_benchmark_judges_each_split_by_the_ground_truth():
 def test_the_belief_benchmark_sorts_recorded_edges_by_cause():
     """benchmarks/explore_beliefs.py: a wrong triplet is blamed on the start belief, the end's name
     or the motion, from the true places at its start and end."""
-    import importlib.util
-    path = Path(__file__).resolve().parents[2] / "benchmarks" / "explore_beliefs.py"
-    spec = importlib.util.spec_from_file_location("explore_beliefs", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = _benchmark("explore_beliefs")
     truth = {("A", "cf", "B"), ("B", "cf", "C"), ("H", "chl", "S"), ("S", "cf", "D")}
     match = {"a": "A", "b": "B", "c": "C", "h": "H", "d": "D"}
     assert mod.classify(truth, match, ("a", "cf", "b"), "A", "B") == "right"
@@ -813,13 +814,8 @@ def test_the_dead_zone_count_finds_the_door_a_cf_after_an_oo_skips():
     """benchmarks/oo_dead_zone.py on eval plan 1000016: O2's door is 1 m past O1's on the other wall,
     its picture 1.25 m behind a robot that left O1 northwards; a cf from there skips it to the hall
     unless the robot backs more than 2.7 m first.  Backing 1.5 m finds more next doors than not."""
-    import importlib.util
-
     from sim.floorplan import generate
-    path = Path(__file__).resolve().parents[2] / "benchmarks" / "oo_dead_zone.py"
-    spec = importlib.util.spec_from_file_location("oo_dead_zone", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = _benchmark("oo_dead_zone")
     plan = generate(1000016, 8)
     stops = {back: mod.first_stops(plan, 1.4, back, 1.45) for back in (0.0, 1.5, 3.0)}
     assert [stops[b][("O1", "r")] for b in (0.0, 1.5, 3.0)] == ["skips to the corridor's end"] * 2 + ["right"]
