@@ -178,6 +178,11 @@ def _print_event(e) -> None:
     elif e.kind == "dropped door":
         print(f"  {e.index:4d} dropped {e.place}: its picture is a hall's (cf from {e.detail} to be tried again)",
               flush=True)
+    elif e.kind == "dropped dead end":
+        print(f"  {e.index:4d} dropped {e.place}: no io from it entered an office and no cf from it is left to try"
+              f" (cf from {e.detail} to be tried again)", flush=True)
+    elif e.kind == "compass":
+        print(f"  {e.index:4d} not {e.place}: {e.detail} from where it passed before (written as new)", flush=True)
     elif e.kind == "dropped":
         u, b, v = e.triplet
         print(f"  {e.index:4d} dropped {b} {u} -> {v} (a plan failed over it; to be tried again)", flush=True)

@@ -38,7 +38,7 @@ How it recognises places (all from images):
   makes a door point as an office's does; when every io from one has been tried and none entered an
   office, it is cut out of the finished graph and its cf in and out joined (``_cut_doorless``), and
   as soon as its picture is known as a hall mouth's it is dropped and the cf into it tried again
-  (``_drop_hall_doors``), which now passes the picture and reaches the mouth.
+  (``_drop_doorless``), which now passes the picture and reaches the mouth.
 * facing doors seen as two door points (their pictures hang on opposite sides of them, so they pass
   out of view 1.7 m apart): each io measures by odometry how far its door was, and a cf between two
   such points whose doors come out within the graph's 0.75 m makes them one (``_merge_facing``; on one
@@ -227,7 +227,7 @@ SPLIT_FACING = True
 # never reached by that cf (eval 1000017: H1n and the corridor behind it, 10 places, never found).
 # Once that picture is known as a hall mouth's, such a door point (only cf in and out, every io from
 # it failed) is dropped and its predecessor's cf tried again, which now ignores the picture at the
-# side (``_drop_hall_doors``; ``_cut_doorless`` does the same on the finished graph, too late).
+# side (``_drop_doorless``; ``_cut_doorless`` does the same on the finished graph, too late).
 DROP_HALL_DOORS = True
 # A door passed without its picture being seen: the cf from the door point before it ends at the
 # point after it, and a later cf from the skipped door ends there too (eval 1000005, 1000007, 1000016:
@@ -247,6 +247,30 @@ HALL_EXITS_CHECK = True
 # hall's south picture, made a door point and an office named by the hall's picture, which missions
 # to O6 could not find.  It is written as a new picture.
 HALL_NAMED_DOOR_NEW = True
+# A doorless point (every io from it failed, only cf in) from which no cf was recorded and none can be
+# tried any more (the robot was lost after its io, and plans to it failed since) is a dead end that
+# _cut_doorless would only delete, leaving its cf predecessor with no way on: 1000004's `EO3r cf H1w`,
+# the one way out of a corridor, became a cf to a picture passed just before the hall mouth, and two
+# of five missions could not be planned.  It is dropped as a hall picture's door point is, and its
+# picture passed at the side is ignored from then on (``_drop_doorless``).
+DROP_DEAD_ENDS = True
+# An oo that turned the wrong way leaves the robot at its door's other direction, and the cf after it
+# is recorded from the wrong point: on eval 1000004 the start office's oor went left once, and the
+# cf from its right-hand point (a dead end in truth) was recorded to where its left-hand point's cf
+# leads, a dead edge that two of five missions planned over.  The two directions of one door never
+# lead by cf to one place, so such a cf records nothing (``_other_way_out``); the robot is where its
+# end names it.
+OTHER_WAY_OUT = True
+# The robot's heading by its own commanded turns (a gyro's job; proprioception, not the pose) says
+# which way it travels when a picture passes.  A door point is one direction of travel past a door,
+# so a picture named as a known door's on the same side must pass while the robot heads the way it
+# did there (on the other side: the opposite way), and a hall mouth is always reached heading the same
+# way.  A name that breaks this by more than COMPASS_DEG is another picture taken for that one,
+# written as new (``Explorer._compass_contradicts``).  The simulator turns the robot exactly as
+# commanded, so here the heading does not drift; the rule only needs it within COMPASS_DEG.
+COMPASS = True
+COMPASS_DEG = 45.0
+COMPASS_STEPS = 10                    # the heading of a sighting: the mean over the cf's last steps
 SKIPPED_DOOR_M = 1.5
 # After an oo the robot stands about 1.4 m past its door (executor.CF_START_AHEAD_M), past pictures
 # that hang up to ~1.3 m ahead at the side, which a cf from there never sees pass: with the floor
@@ -372,6 +396,7 @@ class Sighting:
     steps: list[int] = field(default_factory=list)                       # the robot's step count at each view
     sizes: list[int] = field(default_factory=list)                       # picture regions in each view
     fresh: bool = False                         # taken for a picture it cannot be: written as new
+    heading: float | None = None                # own heading (rad) as it passed (COMPASS; None: unsettled)
 
 
 class Tracker:
@@ -448,7 +473,10 @@ class ExploreEvent:
     again), "cut" (``place``: a door point without an office, cut out at the end), "merged"
     (``triplet``: two door points found to be one, ``_merge_facing``), "skipped door" (``triplet``: the cf
     that now ends at a door point its run passed unseen, ``place``: where it ended before), "misnamed
-    hall" (``place``: a new hall mouth whose picture was taken for a known mouth's of other exits)."""
+    hall" (``place``: a new hall mouth whose picture was taken for a known mouth's of other exits),
+    "dropped door" / "dropped dead end" (``place``: a doorless point dropped, ``detail``: the point whose
+    cf is tried again), "compass" (``place``: a known picture that a sighting passed heading otherwise
+    than it did before, COMPASS)."""
     kind: str
     index: int
     behavior: str = ""
@@ -476,6 +504,29 @@ class ExploreResult:
     merged: list[tuple[str, str]] = field(default_factory=list)   # (kept, dropped) door points (MERGE_FACING)
     split: list[tuple[str, str]] = field(default_factory=list)    # (first, second) door points (SPLIT_FACING)
     skipped: list[tuple[str, str]] = field(default_factory=list)  # cf made to end at a skipped door (SKIPPED_DOOR)
+
+
+class Gyro:
+    """The explorer's body with its heading integrated from its own commanded turns (see COMPASS)."""
+
+    def __init__(self, body: Body) -> None:
+        self.body = body
+        self.heading = 0.0
+
+    def observe(self) -> Observation:
+        return self.body.observe()
+
+    def act(self, vx: float, vy: float, omega: float):
+        self.heading += omega * CONTROL_DT
+        return self.body.act(vx, vy, omega)
+
+    def __getattr__(self, name: str):
+        return getattr(self.body, name)
+
+
+def angle_between(a: float, b: float) -> float:
+    """The absolute difference of two headings, in degrees (0-180)."""
+    return abs(math.degrees(math.atan2(math.sin(a - b), math.cos(a - b))))
 
 
 class TurnOdometer:
@@ -512,7 +563,7 @@ class Explorer:
                  weights=None, max_activations: int = 400, max_steps: int = 40000,
                  on_event: Callable[[ExploreEvent], None] | None = None,
                  should_stop: Callable[[], bool] | None = None) -> None:
-        self.body = body
+        self.body = self.gyro = Gyro(body)
         self.memory = memory if memory is not None else LandmarkMemory()
         self.pd = pd if pd is not None else PlaceDetector()
         self.eyes = Eyes(self.pd, self.memory)
@@ -544,6 +595,8 @@ class Explorer:
         self.split: list[tuple[str, str]] = []   # door points put in door order (first, second; SPLIT_FACING)
         self.cf_m: list[tuple[str, str, float]] = []   # open cf recorded: from, to, metres driven
         self.inserted: list[tuple[str, str, str]] = []  # (far start, skipped door point, end): _skipped_door
+        self.not_doors: set[str] = set()     # pictures of dropped dead-end points (_drop_doorless)
+        self.headings: dict[tuple[str, str], float] = {}  # (picture, side) -> heading it passed at
 
     # ---------------------------------------------------------------- budget
     def _spent(self) -> str | None:
@@ -612,9 +665,11 @@ class Explorer:
         tracker = Tracker(self.eyes.cols)
         types: deque[str] = deque(maxlen=PD_WINDOW)
         still, prev = 0, None
-        halls = self._hall_pictures()
+        halls = self._hall_pictures() | self.not_doors
         metres = 0.0
+        recent: deque[float] = deque(maxlen=COMPASS_STEPS)
         for k in range(CF_LIMIT):
+            heading = sum(recent) / len(recent) if len(recent) == COMPASS_STEPS else None
             obs = self.body.observe()
             look = self.eyes.look(obs)
             types.append(look.place_type)
@@ -622,9 +677,11 @@ class Explorer:
                 s = self._far_picture(tracker) if FAR_PICTURE else self._hall_sighting(look, tracker)
                 if lost and not s.views:
                     s = self._hall_sighting(look, tracker)
+                s.heading = heading
                 return CfEnd("hall", [s] if s.views else [], k, metres)
             seen = tracker.update(look, self.steps)
             if seen is not None:
+                seen.heading = heading
                 mark, beside = _majority(seen.votes) in ignore, seen.side in ("left", "right")
                 if mark and beside and metres >= MARK_PASS_M:
                     seen.fresh = True                 # the start's own picture cannot pass this far on
@@ -640,10 +697,13 @@ class Explorer:
                 found = [seen]
                 if seen.side in ("left", "right"):
                     found += self._facing(look, seen.side)
+                    for f in found:
+                        f.heading = heading
                     self.driven_on = self._cf_on(beh, DOOR_ON_M)
                 return CfEnd("door" if seen.side != "ahead" else "ahead", found, k, metres)
             vx, vy, om = beh.act(obs.gray)
             fb = self.body.act(vx, vy, om)
+            recent.append(self.gyro.heading)
             metres += math.hypot(vx, vy) * CONTROL_DT
             self.steps += 1
             changed, prev = image_changed(obs.gray, prev)
@@ -775,14 +835,17 @@ class Explorer:
     def _name_of(self, s: Sighting) -> str:
         """The memory place of a sighting: the known picture its votes name (``_recognised``), else the
         one its frontal views name, else a new place written from its views."""
+        if not s.fresh and (known := _recognised(s.votes)) and self._compass_contradicts(known, s):
+            s.fresh = True
         if not s.fresh and (known := _recognised(s.votes)):
-            return known
+            return self._passed(known, s)
         more, at = [], []
         if s.side in ("left", "right"):            # passing views are oblique: look at it face on first
             more, at, votes = self._look_at(s.side)
             known = _recognised(votes)
-            if known and not s.fresh and not (HALL_NAMED_DOOR_NEW and known in self._hall_pictures()):
-                return known
+            if known and not s.fresh and not (HALL_NAMED_DOOR_NEW and known in self._hall_pictures()) \
+                    and not self._compass_contradicts(known, s):
+                return self._passed(known, s)
         self._names += 1
         name = f"L{self._names}"
         n_track = 2 if s.side in ("left", "right") else WRITE_VIEWS
@@ -795,7 +858,56 @@ class Explorer:
                           boxes=np.array([region_box(v[1], rows, cols) for v in views]))
         self.on_event(ExploreEvent("wrote", self.activations, place=name, frames=frames,
                                    regions=[v[1] for v in views]))
+        return self._passed(name, s)
+
+    def _side_heading(self, name: str, side: str) -> float | None:
+        """The heading picture ``name`` should pass on ``side`` at, from where it passed before."""
+        if (name, side) in self.headings:
+            return self.headings[(name, side)]
+        other = {"left": "right", "right": "left"}.get(side)
+        if other is not None and (name, other) in self.headings:
+            return self.headings[(name, other)] + math.pi
+        return None
+
+    def _compass_contradicts(self, name: str, s: Sighting) -> bool:
+        """Whether sighting ``s`` passed heading otherwise than picture ``name`` did before (COMPASS)."""
+        if not COMPASS or s.heading is None:
+            return False
+        want = self._side_heading(name, s.side)
+        if want is None or angle_between(want, s.heading) <= COMPASS_DEG:
+            return False
+        self.on_event(ExploreEvent("compass", self.activations, place=name,
+                                   detail=f"passed {s.side} heading {angle_between(want, s.heading):.0f} deg off"))
+        return True
+
+    def _passed(self, name: str, s: Sighting) -> str:
+        """Note the heading picture ``name`` passed at (first time only) and return ``name``."""
+        if s.heading is not None and self._side_heading(name, s.side) is None and s.side != "ahead":
+            self.headings[(name, s.side)] = s.heading
         return name
+
+    def _office_sides(self, point: str) -> dict[str, str]:
+        """The offices that oo and io join door point ``point`` to, and on which side of it each is."""
+        g, out = self.rec.graph, {}
+        for u, v, b in list(g.in_edges(point, data="behavior")) + list(g.out_edges(point, data="behavior")):
+            if b in ("ool", "oor", "iol", "ior"):
+                out[v if u == point else u] = "left" if b.endswith("l") else "right"
+        return out
+
+    def _other_way_out(self, here: str, node: str) -> bool:
+        """Whether ``node`` already follows by cf the door point of the other direction of ``here``'s
+        door (see OTHER_WAY_OUT)."""
+        g = self.rec.graph
+        here, node = self.rec.resolve(here), self.rec.resolve(node)
+        if not OTHER_WAY_OUT or node not in g or here not in g:
+            return False
+        mine = self._office_sides(here)
+        for w, _, b in g.in_edges(node, data="behavior"):
+            if b == "cf" and w != here:
+                theirs = self._office_sides(w)
+                if any(o in theirs and theirs[o] != side for o, side in mine.items()):
+                    return True
+        return False
 
     def _node_of(self, end: CfEnd, survey: bool = False) -> str | None:
         """The graph place an open-ended cf ended at (creating it if new); None if nothing names it.
@@ -899,7 +1011,10 @@ class Explorer:
             end = self._open_cf(self._marks(here))
             end.metres = max(0.0, end.metres - back)
             node = self._surveyed(self._node_of(end, survey=True))
-            if node is not None and self.rec.resolve(node) != self.rec.resolve(here):
+            if node is not None and came_by in ("ool", "oor") and self._other_way_out(here, node):
+                moved, at = True, node
+                why = f"{node} follows the other direction of this door: the {came_by} went the other way"
+            elif node is not None and self.rec.resolve(node) != self.rec.resolve(here):
                 result = self.rec.add(here, "cf", node)
                 if came_by == "cf" and end.kind == "door":
                     self._cf_run(here, end.metres, result)
@@ -917,7 +1032,7 @@ class Explorer:
                 node = self._surveyed(self._node_of(end, survey=True))
                 result = self.rec.add(start, "cf", node) if node is not None else None
         self._learn_start_office()
-        self._drop_hall_doors()
+        self._drop_doorless()
         if result is not None:
             result = self.rec.resolve(result)
             self.impossible.discard((here, behavior))
@@ -1293,26 +1408,30 @@ class Explorer:
                 out.append(node)                  # else entered from, or reached by leaving an office: a door
         return out
 
-    def _drop_hall_doors(self) -> None:
+    def _drop_doorless(self) -> None:
         """Drop each doorless point (``_doorless``) marked only by a picture now known as a hall mouth's
-        and let its cf predecessor try its cf again (see DROP_HALL_DOORS): that cf ignores the hall's
-        picture at the side now and goes on to the mouth.  The robot's belief that it is at such a
-        point becomes the predecessor."""
-        if not DROP_HALL_DOORS:
-            return
+        (DROP_HALL_DOORS), or a dead end with no cf out left to try (DROP_DEAD_ENDS), and let its cf
+        predecessor try its cf again: that cf ignores the picture at the side now and goes on.  The
+        robot's belief that it is at such a point becomes the predecessor."""
         g, halls = self.rec.graph, self._hall_pictures()
         for node in self._doorless():
             doors = g.nodes[node]["doors"]
             preds = [u for u, _, b in g.in_edges(node, data="behavior") if b == "cf"]
-            if len(doors) != 1 or next(iter(doors)) not in halls or len(preds) != 1:
+            if len(doors) != 1 or len(preds) != 1 or self.redone[(preds[0], "cf")] >= REDO_TRIES:
                 continue
-            if self.redone[(preds[0], "cf")] >= REDO_TRIES:
+            hall = DROP_HALL_DOORS and next(iter(doors)) in halls
+            dead = DROP_DEAD_ENDS and not any(b == "cf" for _, _, b in g.out_edges(node, data="behavior")) \
+                and ((node, "cf") in self.impossible or self.tries[(node, "cf")] >= TRIES)
+            if not (hall or dead):
                 continue
+            if dead and not hall:
+                self.not_doors |= set(doors)
             self.rec.drop(node, preds[0])
             self.redone[(preds[0], "cf")] += 1
             self.tries[(preds[0], "cf")] = 0
             self.impossible.discard((preds[0], "cf"))
-            self.on_event(ExploreEvent("dropped door", self.activations, place=node, detail=preds[0]))
+            self.on_event(ExploreEvent("dropped door" if hall else "dropped dead end", self.activations,
+                                       place=node, detail=preds[0]))
 
     def _cut_doorless(self) -> list[str]:
         """Cut out the doorless points (``_doorless``: see CUT_DOORLESS); each cf into one and each cf
@@ -1340,6 +1459,7 @@ class Explorer:
             if spent:
                 stopped = spent
                 break
+            self._drop_doorless()                 # plans that failed count as tries too
             here = self.rec.resolve(here)
             nxt = self._next(here, arrived_by)
             if nxt is None:

@@ -1,5 +1,6 @@
 """Exploration: the passing-picture tracker, the rules for what to try next, and a few real activations."""
 import ast
+import math
 from collections import Counter
 from pathlib import Path
 
@@ -336,6 +337,54 @@ def test_a_door_picture_whose_frontal_views_name_a_hall_is_written_as_new(monkey
     assert ex._name_of(seen()) == "L2"
     said["name"] = "L5"
     assert ex._name_of(seen()) == "L6" and ex._names == 6
+
+
+def test_a_cf_after_an_oo_that_went_the_wrong_way_records_nothing():
+    """Office O's left-hand door point l leads by cf to p.  A cf after oor that ends at p must have
+    started at l, not at O's right-hand point r: nothing is recorded.  A point of another office may
+    lead to p as well (a second predecessor, judged elsewhere)."""
+    ex = Explorer(_NoBody())
+    rec = ex.rec
+    office = ex._office("L1")
+    l, r, p, q = (rec.door({"L1": "left"}), rec.door({"L1x": "right"}), rec.door({"L2": "right"}),
+                  rec.door({"L3": "left"}))
+    rec.add(office, "ool", l)
+    rec.add(office, "oor", r)
+    rec.add(l, "cf", p)
+    rec.add(ex._office("L3"), "oor", q)
+    assert ex._office_sides(r) == {office: "right"} and ex._office_sides(l) == {office: "left"}
+    assert ex._other_way_out(r, p) and not ex._other_way_out(l, p) and not ex._other_way_out(q, p)
+
+
+def test_a_known_picture_passing_at_a_heading_it_cannot_have_is_written_as_new(monkeypatch):
+    """Picture L2 passed on the right heading 0: on the right again it must pass heading about 0, on
+    the left about 180 deg; passing otherwise (more than COMPASS_DEG off) it is another picture
+    taken for L2, written as new.  A hall mouth is reached heading one way only.  The heading is the
+    integral of the body's own commanded turns."""
+    from agent.explore import COMPASS_DEG, CONTROL_DT, Gyro, Sighting
+    events = []
+    ex = Explorer(_NoBody(), on_event=events.append)
+    ex._names = 2
+    monkeypatch.setattr(ex, "_look_at", lambda side: ([(RGB, 0)], [0], Counter({"L2": 3})))
+    monkeypatch.setattr(ex.memory, "write", lambda *a, **k: None)
+    seen = lambda side, heading, name="L2": Sighting(side, [(RGB, 0)], Counter({name: 5}), [0], [2],
+                                                    heading=heading)
+    off = math.radians(COMPASS_DEG + 5)
+    assert ex._name_of(seen("right", 0.0)) == "L2" and ex.headings == {("L2", "right"): 0.0}
+    assert ex._name_of(seen("right", 2 * math.pi + 0.2)) == "L2"         # headings compare modulo a turn
+    assert ex._name_of(seen("left", math.pi - 0.3)) == "L2"
+    assert ex._name_of(seen("right", off)) == "L3" and ex._names == 3
+    assert ex._name_of(seen("left", 0.0)) == "L4"
+    assert [e.kind for e in events].count("compass") == 2
+    assert ex._name_of(seen("hall", 1.0, "L7")) == "L7" and ex._name_of(seen("hall", 1.0 + off, "L7")) == "L5"
+    assert ex._name_of(seen("right", None)) == "L2"                     # heading unsettled: no check
+    class Spin:
+        def act(self, vx, vy, om):
+            return None
+    gyro = Gyro(Spin())
+    for _ in range(10):
+        gyro.act(0.0, 0.0, 1.0)
+    assert gyro.heading == pytest.approx(10 * CONTROL_DT)
 
 
 def test_a_walk_runs_a_behavior_the_place_allows():
@@ -703,21 +752,27 @@ def test_a_door_passed_unseen_is_put_between_by_the_longer_cf():
     assert g.has_edge(x, y1) and not g.has_edge(x, n) and ex.inserted[-1] == (x, y1, n)
 
 
+def _doorless_point():
+    """An explorer whose door point q follows p by cf, with q's one io tried once and failed."""
+    events = []
+    ex = Explorer(_NoBody(), on_event=events.append)
+    p, q = ex.rec.door({"L4": "left"}), ex.rec.door({"L6": "right"})
+    ex.rec.add(p, "cf", q)
+    ex.tries[(p, "cf")] = 1
+    ex.io_failed[(q, "ior")] = 1
+    return ex, p, q, events
+
+
 def test_a_door_point_marked_by_a_halls_picture_is_dropped_and_its_cf_tried_again():
     """A hall's side picture passed before pd said hall made door point q; its io failed.  Once that
     picture names a hall mouth, q goes, the robot believing it is at q is at p, and p's cf is untried
     again (once); a door point an office was entered from stays."""
-    events = []
-    ex = Explorer(_NoBody(), on_event=events.append)
+    ex, p, q, events = _doorless_point()
     rec = ex.rec
-    p, q = rec.door({"L4": "left"}), rec.door({"L6": "right"})
-    rec.add(p, "cf", q)
-    ex.tries[(p, "cf")] = 1
-    ex.io_failed[(q, "ior")] = 1
-    ex._drop_hall_doors()
+    ex._drop_doorless()
     assert q in rec.graph                                   # L6 not known as a hall yet
     rec.place("L6", "hall", landmark="L6")
-    ex._drop_hall_doors()
+    ex._drop_doorless()
     assert q not in rec.graph and rec.resolve(q) == p and (p, "cf") in ex._todo()
     assert [e.kind for e in events] == ["dropped door"]
     assert rec.door({"L6": "right"}) != p                    # its pair names nothing now
@@ -726,8 +781,31 @@ def test_a_door_point_marked_by_a_halls_picture_is_dropped_and_its_cf_tried_agai
     rec.add(s, "ior", ex._office("L7"))
     rec.place("L7", "hall", landmark="L7")
     ex.io_failed[(s, "ior")] = 1
-    ex._drop_hall_doors()
+    ex._drop_doorless()
     assert s in rec.graph                                   # an office was entered from it: a door
+
+
+def test_a_dead_end_door_point_is_dropped_and_its_picture_ignored_from_then_on():
+    """Door point q (its io failed) has no cf out and none left to try (plans to it failed): it goes,
+    p's cf is untried again and q's picture no longer makes a door; while q's cf can still be
+    tried, or with a cf out of it, it stays."""
+    from agent.explore import TRIES
+    ex, p, q, events = _doorless_point()
+    rec = ex.rec
+    ex.tries[(q, "cf")] = TRIES - 1
+    ex._drop_doorless()
+    assert q in rec.graph and not ex.not_doors               # its cf can still be tried
+    ex.tries[(q, "cf")] = TRIES
+    ex._drop_doorless()
+    assert q not in rec.graph and rec.resolve(q) == p and (p, "cf") in ex._todo()
+    assert ex.not_doors == {"L6"} and [(e.kind, e.detail) for e in events] == [("dropped dead end", p)]
+    r, s, t = rec.door({"L9": "left"}), rec.door({"L7": "right"}), rec.door({"L8": "left"})
+    rec.add(r, "cf", s)
+    rec.add(s, "cf", t)
+    ex.io_failed[(s, "ior")] = 1
+    ex.impossible.add((s, "cf"))
+    ex._drop_doorless()
+    assert s in rec.graph                                   # a cf out of it: _cut_doorless joins it
 
 
 def test_the_exploration_benchmark_judges_each_split_by_the_ground_truth():
