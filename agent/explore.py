@@ -834,10 +834,12 @@ class Explorer:
     # ---------------------------------------------------------------- pictures -> names
     def _name_of(self, s: Sighting) -> str:
         """The memory place of a sighting: the known picture its votes name (``_recognised``), else the
-        one its frontal views name, else a new place written from its views."""
-        if not s.fresh and (known := _recognised(s.votes)) and self._compass_contradicts(known, s):
-            s.fresh = True
-        if not s.fresh and (known := _recognised(s.votes)):
+        one its frontal views name, else a new place written from its views.  A name the sighting's
+        heading rules out (COMPASS) is never taken."""
+        known = None if s.fresh else _recognised(s.votes)
+        if known and self._compass_contradicts(known, s):
+            s.fresh, known = True, None
+        if known:
             return self._passed(known, s)
         more, at = [], []
         if s.side in ("left", "right"):            # passing views are oblique: look at it face on first
