@@ -55,7 +55,11 @@ How it recognises places (all from images):
 * a picture named as one it cannot be is written as a new one (``Sighting.fresh``): the cf's start's
   own picture passing far into the cf (MARK_PASS_M), a known hall mouth whose survey finds other
   exits (HALL_EXITS_CHECK), a door's picture that only frontal views name, as a hall mouth's
-  (HALL_NAMED_DOOR_NEW).
+  (HALL_NAMED_DOOR_NEW), and a picture that passes heading otherwise than the one it was named as
+  did (COMPASS: the heading from the robot's own commanded turns, ``Gyro``).
+* a door point with no way on (every io failed, no cf out left to try) is dropped and its picture
+  ignored (DROP_DEAD_ENDS); a cf after an oo that ends where the other direction of the same door
+  leads records nothing: the oo went the other way (OTHER_WAY_OUT).
 
 Names: offices ``office-L3`` (by the picture beside their door), door points ``door-L3-left``
 (the door of ``office-L3`` on the robot's left), hall mouths and junction arrivals by their picture
@@ -696,9 +700,9 @@ class Explorer:
             if seen is not None:
                 found = [seen]
                 if seen.side in ("left", "right"):
-                    found += self._facing(look, seen.side)
-                    for f in found:
+                    for f in self._facing(look, seen.side):
                         f.heading = heading
+                        found.append(f)
                     self.driven_on = self._cf_on(beh, DOOR_ON_M)
                 return CfEnd("door" if seen.side != "ahead" else "ahead", found, k, metres)
             vx, vy, om = beh.act(obs.gray)
