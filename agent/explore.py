@@ -44,9 +44,9 @@ How it recognises places (all from images):
   such points whose doors come out within the graph's 0.75 m makes them one (``_merge_facing``; on one
   side: one door whose picture was written twice, and one office).
 * doors close together seen as one point, or as two in the order of their pictures: a point whose
-  two doors odometry puts 0.75 m or more apart becomes two in door order, and two points whose doors
-  come in the other order are swapped (``_split_facing``, SPLIT_FACING); the cf between the pair is
-  ``same_stop`` (one stop serves both).
+  two doors odometry puts SPLIT_M (0.9 m) or more apart becomes two in door order, and two points
+  whose doors come in the other order are swapped (``_split_facing``, SPLIT_FACING); the cf between
+  the pair is ``same_stop`` (one stop serves both).
 * a door passed without its picture seen: the cf from the point before ends at the point after, as
   a later cf from the skipped door does; the longer of two such cf (own odometry) is made to end at
   the other's start (``_skipped_door``, SKIPPED_DOOR).
@@ -218,7 +218,7 @@ MERGE_FACING = True
 # The other way round: two doors close together on opposite walls (separate decision points in the
 # graph, 0.75 m or more apart) whose pictures pass together (``_facing`` makes one point of them) or
 # in the other order than the doors (two points, in picture order).  Each io's odometry places its
-# door; a door point whose two doors, measured from the same stop, come out MERGE_DISTANCE or more
+# door; a door point whose two doors, measured from the same stop, come out SPLIT_M or more
 # apart becomes two points in door order (``GraphRecorder.split``), and two points joined by a cf
 # whose doors come in the other order are swapped (``GraphRecorder.reorder``).  The cf between them
 # is marked ``same_stop``: the robot stopped for the first stands before both doors, and the executor
@@ -226,6 +226,10 @@ MERGE_FACING = True
 # points by doors, so without this the pair's cf, io and oo edges went to the wrong points (eval:
 # 32 of the 38 door-to-door cf edges whose pictures are under 1.5 m apart or inverted were missed).
 SPLIT_FACING = True
+# Split only when odometry puts the doors SPLIT_M or more apart, not at the graph's 0.75 m: door gaps
+# come in steps of 0.5 m and the two doors' io odometry reads long (eval, the splits made at 0.75 m:
+# doors 0.5 m apart measured 0.78, 0.82, 0.96 m; 1.0 m apart 0.93, 1.95, 2.00 m; 1.5 m 1.24-1.83 m).
+SPLIT_M = 0.9
 # A hall's side-wall picture that passes at the side before pd says hall makes a door point, and the
 # cf into it ends there; io from it fails (the robot ends in the hall), and the hall mouth beyond is
 # never reached by that cf (eval 1000017: H1n and the corridor behind it, 10 places, never found).
@@ -1380,7 +1384,7 @@ class Explorer:
 
     def _split_facing(self, node: str) -> None:
         """Split door point ``node`` into two in door order when its two doors (one on each side, both
-        measured from this point) are MERGE_DISTANCE or more apart by odometry (see SPLIT_FACING)."""
+        measured from this point) are SPLIT_M or more apart by odometry (see SPLIT_FACING)."""
         if not SPLIT_FACING or node not in self.rec.graph:
             return
         doors = self.rec.graph.nodes[node].get("doors") or {}
@@ -1390,7 +1394,7 @@ class Explorer:
         if any(self.door_at.get(d) != node for d in (x, y)):
             return
         gap = self.door_m[y] - self.door_m[x]
-        if abs(gap) < MERGE_DISTANCE:
+        if abs(gap) < SPLIT_M:
             return
         first, second = (x, y) if gap > 0 else (y, x)
         pair = self.rec.split(node, dict([first]), dict([second]))

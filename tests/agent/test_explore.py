@@ -675,7 +675,7 @@ def test_a_door_whose_picture_was_written_twice_is_merged_into_one_office():
 
 def test_doors_close_together_are_put_in_door_order_by_odometry():
     """One stop showed two doors (one point) that odometry puts 1 m apart: two points, the nearer door
-    first; two points whose doors come in the other order than their pictures: swapped.  A cf from
+    first (0.8 m apart: still one); two points whose doors come in the other order than their pictures: swapped.  A cf from
     either of such a pair ignores both pictures (the second's may pass after the first's)."""
     events = []
     ex = Explorer(_NoBody(), on_event=events.append)
@@ -687,7 +687,10 @@ def test_doors_close_together_are_put_in_door_order_by_odometry():
     ex.door_m[("L2", "left")], ex.door_at[("L2", "left")] = 1.9, p
     ex._split_facing(p)
     assert rec.graph.nodes[p]["doors"] == {"L2": "left", "L1": "right"}    # L1's door not measured yet
-    ex.door_m[("L1", "right")], ex.door_at[("L1", "right")] = 0.9, p       # L1's door 1.0 m nearer
+    ex.door_m[("L1", "right")], ex.door_at[("L1", "right")] = 1.1, p       # 0.8 m: below SPLIT_M, and
+    ex._split_facing(p)                                                       # doors 0.5 m apart read so
+    assert not ex.split and rec.graph.nodes[p]["doors"] == {"L2": "left", "L1": "right"}
+    ex.door_m[("L1", "right")] = 0.9                                          # L1's door 1.0 m nearer
     ex._split_facing(p)
     first, second = ex.split[0]
     assert rec.graph.nodes[first]["doors"] == {"L1": "right"} and second == p
