@@ -57,6 +57,9 @@ How it recognises places (all from images):
   exits (HALL_EXITS_CHECK), a door's picture that only frontal views name, as a hall mouth's
   (HALL_NAMED_DOOR_NEW), and a picture that passes heading otherwise than the one it was named as
   did (COMPASS: the heading from the robot's own commanded turns, ``Gyro``).
+* facing doors (both doors of one point measured by io odometry within OIO_GAP_M): each office
+  tries oio into the other; one that ends in an office having crossed the corridor straight (its own
+  commands integrated in the compass's frame, ``TrackOdometer``) records the facing one (OIO).
 * a door point with no way on (every io failed, no cf out left to try) is dropped and its picture
   ignored (DROP_DEAD_ENDS); a cf after an oo that ends where the other direction of the same door
   leads records nothing: the oo went the other way (OTHER_WAY_OUT).
@@ -279,6 +282,20 @@ OTHER_WAY_OUT = True
 COMPASS = True
 COMPASS_DEG = 45.0
 COMPASS_STEPS = 10                    # the heading of a sighting: the mean over the cf's last steps
+# Out of one office straight into the one whose door faces it (oio): the ground truth has that edge for
+# doors at the same place along the corridor, and 10 of the 74 edges exploration missed on eval were
+# oio, never tried.  It is tried from an office whose door point holds a door on the other side too,
+# both doors measured by io odometry from that point within OIO_GAP_M; one that ends in an office
+# records the facing office.  Doors 0.5 m apart also share a decision point but have no oio, and that
+# odometry cannot tell them apart (eval, facing pairs truly 0.0 m apart: 0.03, 1.07 m; 0.5 m apart:
+# 0.03, 0.10, 0.18, 0.48, 0.68 m), nor can pictures; the oio itself can.  Integrating its own commands
+# in the compass's frame (``TrackOdometer``), the robot's travel along the corridor over its crossing
+# (the last run of frames that pd does not call office) is the doors' offset: pairs 0.0 m apart
+# -0.11..0.04 m, 0.5 m apart 0.24..0.46 m (eval 1000003, 1000013, 1000014).  An oio that travelled
+# OIO_ALONG_M or more along the corridor records nothing.
+OIO = True
+OIO_GAP_M = 0.3
+OIO_ALONG_M = 0.2
 SKIPPED_DOOR_M = 1.5
 # After an oo the robot stands about 1.4 m past its door (executor.CF_START_AHEAD_M), past pictures
 # that hang up to ~1.3 m ahead at the side, which a cf from there never sees pass: with the floor
@@ -561,6 +578,43 @@ class TurnOdometer:
         if not self.turned:
             return None
         return self.forward + IO_TURN_LEAD_M[0 if self.forward < IO_NEAR_M else 1]
+
+
+class TrackOdometer:
+    """The explorer's body during one oio: integrates its own commanded motion in the compass's frame
+    and keeps each frame's place type, so that where it crossed the corridor can be read afterwards."""
+
+    def __init__(self, gyro: Gyro, pd: PlaceDetector) -> None:
+        self.gyro, self.pd = gyro, pd
+        self.x = self.y = 0.0
+        self.track: list[tuple[float, float, str]] = []     # (x, y, place type) at each frame
+
+    def observe(self) -> Observation:
+        obs = self.gyro.observe()
+        self.track.append((self.x, self.y, self.pd.predict(obs.gray)))
+        return obs
+
+    def act(self, vx: float, vy: float, omega: float):
+        h = self.gyro.heading
+        self.x += (vx * math.cos(h) - vy * math.sin(h)) * CONTROL_DT
+        self.y += (vx * math.sin(h) + vy * math.cos(h)) * CONTROL_DT
+        return self.gyro.act(vx, vy, omega)
+
+    def __getattr__(self, name: str):
+        return getattr(self.gyro, name)
+
+    def along(self, heading: float) -> float | None:
+        """Metres travelled along ``heading`` over the crossing: the last run of frames that pd does
+        not call office (before that, glimpses of the corridor through the door; pd may call the
+        corridor a hall), from its first frame to its last.  None: no such run."""
+        out = {k for k, (_, _, t) in enumerate(self.track) if t != "office"}
+        if not out:
+            return None
+        last = first = max(out)
+        while first - 1 in out:
+            first -= 1
+        (x0, y0, _), (x1, y1, _) = self.track[first], self.track[last]
+        return (x1 - x0) * math.cos(heading) + (y1 - y0) * math.sin(heading)
 
 
 # ------------------------------------------------------------------------------------------ explorer
@@ -963,6 +1017,34 @@ class Explorer:
         node = "office-" + key
         return self.rec.place(node, "office", **({} if key == START else {"landmark": key}))
 
+    def _facing_office(self, office: str) -> str | None:
+        """The office whose door faces ``office``'s (OIO): a door point holds both doors on opposite
+        sides and both doors' io odometry from that point puts them within OIO_GAP_M; else None."""
+        key = self._office_key(office)
+        if key == START:
+            return None
+        for side in ("left", "right"):
+            point = self.rec._doors.get((key, side))
+            if point is None or self.door_at.get((key, side)) is None:
+                continue
+            point = self.rec.resolve(point)
+            if self.rec.resolve(self.door_at[(key, side)]) != point:
+                continue
+            other = "right" if side == "left" else "left"
+            for k, s in (self.rec.graph.nodes[point].get("doors") or {}).items():
+                d = self.door_at.get((k, s))
+                facing = self.rec.resolve("office-" + k)
+                if (k not in (key, START) and s == other and d is not None and self.rec.resolve(d) == point
+                        and abs(self.door_m[(k, s)] - self.door_m[(key, side)]) < OIO_GAP_M
+                        and facing in self.rec.graph):
+                    return facing
+        return None
+
+    def _corridor_heading(self, office: str) -> float | None:
+        """The compass heading of travel past ``office``'s door, from where its picture passed."""
+        key = self._office_key(office)
+        return next((h for side in ("left", "right") if (h := self._side_heading(key, side)) is not None), None)
+
     def _office_key(self, node: str) -> str:
         return node[len("office-"):]
 
@@ -998,6 +1080,19 @@ class Explorer:
                 result = self.rec.add(here, behavior, self.rec.door({self._office_key(here): side}))
                 if not self._start_met and self._office_key(here) == START:
                     moved, at = True, self._meet_start_picture(result, side)
+        elif behavior == "oio":
+            facing = self._facing_office(here)
+            track = TrackOdometer(self.gyro, self.pd)
+            if facing is not None and self._execute(here, "oio", "?office", "office", track) and self._in_office():
+                heading = self._corridor_heading(here)
+                along = track.along(heading) if heading is not None else None
+                if along is not None and abs(along) < OIO_ALONG_M:
+                    result = self.rec.add(here, "oio", facing)
+                else:                             # in the facing office all the same, not lost; no oio
+                    moved, at = True, facing      # between these two (either way round)
+                    self.impossible |= {(here, "oio"), (facing, "oio")}
+                    why = (f"{along:+.2f} m along the corridor: doors not face to face" if along is not None
+                           else "no corridor heading or no corridor seen")
         elif behavior in ("iol", "ior"):
             side = "left" if behavior == "iol" else "right"
             keys = [o for o, s in self.rec.graph.nodes[here].get("doors", {}).items() if s == side] or [START]
@@ -1137,7 +1232,7 @@ class Explorer:
         a = self.rec.graph.nodes[node]
         kind = a.get("kind")
         if kind == "office":
-            return ["oor", "ool"]
+            return ["oor", "ool"] + (["oio"] if OIO and self._facing_office(node) is not None else [])
         if kind == "hall":
             return [b for b in ("chs", "chl", "chr") if b in a.get("exits", "chs chl chr").split()]
         if kind == "junction":

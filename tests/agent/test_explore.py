@@ -673,6 +673,71 @@ def test_a_door_whose_picture_was_written_twice_is_merged_into_one_office():
     assert g.edges[x, "office-L6"]["behavior"] == "iol" and not g.has_edge(x, x)
 
 
+def test_oio_is_tried_only_between_doors_that_odometry_puts_face_to_face(monkeypatch):
+    """A point holds L1's door on the left and L2's on the right.  Both doors measured from it and
+    0.1 m apart: each office offers oio; one that ends in an office having crossed the corridor
+    straight records the facing one, one that went 0.5 m along it (doors 0.5 m apart: one decision
+    point, but no oio in the ground truth) nothing, and neither office tries oio again; the robot is
+    in the facing office all the same.  Doors apart by io odometry, or one not measured: no oio."""
+    from agent.explore import OIO_ALONG_M
+    ex = Explorer(_NoBody())
+    rec = ex.rec
+    p = rec.door({"L1": "left", "L2": "right"})
+    a, b = ex._office("L1"), ex._office("L2")
+    for key, side, m in (("L1", "left", 1.2), ("L2", "right", 1.3)):
+        rec.add(p, "iol" if side == "left" else "ior", ex._office(key))
+        ex.door_m[(key, side)], ex.door_at[(key, side)] = m, p
+    ex.headings[("L1", "left")] = math.pi / 2               # the corridor runs along y
+    assert "oio" in ex._options(a) and ex._facing_office(a) == b and ex._facing_office(b) == a
+
+    def crossing(along):
+        def execute(here, behavior, target, kind, body=None):
+            body.track += [(0.0, 0.0, "office"), (0.0, 0.0, "corridor"), (1.8, along, "corridor"),
+                           (2.5, along, "office")]
+            return behavior == "oio"
+        return execute
+    monkeypatch.setattr(ex, "_in_office", lambda: True)
+    monkeypatch.setattr(ex, "_learn_start_office", lambda: None)
+    monkeypatch.setattr(ex, "_execute", crossing(OIO_ALONG_M + 0.25))
+    assert ex._try(a, "oio") == b and not rec.graph.has_edge(a, b)       # in b all the same: not lost
+    assert {(a, "oio"), (b, "oio")} <= ex.impossible and (a, "oio") not in ex._todo()
+    ex.impossible.clear()
+    monkeypatch.setattr(ex, "_execute", crossing(0.1))
+    assert ex._try(a, "oio") == b and rec.graph.edges[a, b]["behavior"] == "oio"
+    ex.door_m[("L2", "right")] = 1.7
+    assert ex._facing_office(a) is None and ex._options(b) == ["oor", "ool"]
+    del ex.door_at[("L2", "right")]
+    ex.door_m[("L2", "right")] = 1.2
+    assert ex._facing_office(a) is None
+    q = rec.door({"L3": "left", "L4": "right"})            # L4's office never entered: not in the graph
+    for key, side in (("L3", "left"), ("L4", "right")):
+        ex.door_m[(key, side)], ex.door_at[(key, side)] = 1.0, q
+    n = rec.graph.number_of_nodes()
+    assert ex._facing_office(ex._office("L3")) is None and rec.graph.number_of_nodes() == n + 1
+
+
+def test_the_track_odometer_reads_the_travel_along_the_corridor_between_corridor_frames():
+    """Out of an office heading across the corridor (compass 0), a quarter turn left, 0.5 m along the
+    corridor, a quarter turn back and on into the office opposite: the travel along the corridor
+    between the first and the last corridor frame is 0.5 m, across it 0.75 m."""
+    from agent.explore import CONTROL_DT, Gyro, TrackOdometer
+    quarter = (0.0, 0.0, math.pi / 2 / (10 * CONTROL_DT))          # 10 steps: a quarter turn
+    on = (0.5, 0.0, 0.0)                                           # 10 steps: 0.5 m
+    moves = [on] * 10 + [quarter] * 10 + [on] * 10 + [(0.0, 0.0, -quarter[2])] * 10 + [on] * 10
+    types = iter(["office"] * 2 + ["corridor"] * (len(moves) - 4) + ["office"] * 2)
+
+    class Pd:
+        def predict(self, gray):
+            return next(types)
+
+    t = TrackOdometer(Gyro(_LogBody()), Pd())
+    for vx, vy, om in moves:
+        t.observe()
+        t.act(vx, vy, om)
+    assert t.along(math.pi / 2) == pytest.approx(0.5) and t.along(0.0) == pytest.approx(0.75)
+    assert TrackOdometer(Gyro(_LogBody()), Pd()).along(0.0) is None      # no frame seen
+
+
 def test_doors_close_together_are_put_in_door_order_by_odometry():
     """One stop showed two doors (one point) that odometry puts 1 m apart: two points, the nearer door
     first (0.8 m apart: still one); two points whose doors come in the other order than their pictures: swapped.  A cf from
