@@ -1081,8 +1081,7 @@ class Explorer:
                 if not self._start_met and self._office_key(here) == START:
                     moved, at = True, self._meet_start_picture(result, side)
         elif behavior == "oio":
-            facing = self._facing_office(here)
-            track = TrackOdometer(self.gyro, self.pd)
+            facing, track = self._facing_office(here), TrackOdometer(self.gyro, self.pd)
             if facing is not None and self._execute(here, "oio", "?office", "office", track) and self._in_office():
                 heading = self._corridor_heading(here)
                 along = track.along(heading) if heading is not None else None

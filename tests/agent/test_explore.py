@@ -740,8 +740,9 @@ def test_the_track_odometer_reads_the_travel_along_the_corridor_between_corridor
 
 def test_doors_close_together_are_put_in_door_order_by_odometry():
     """One stop showed two doors (one point) that odometry puts 1 m apart: two points, the nearer door
-    first (0.8 m apart: still one); two points whose doors come in the other order than their pictures: swapped.  A cf from
-    either of such a pair ignores both pictures (the second's may pass after the first's)."""
+    first (0.8 m apart: still one); two points whose doors come in the other order than their
+    pictures: swapped.  A cf from either of such a pair ignores both pictures (the second's may pass
+    after the first's)."""
     events = []
     ex = Explorer(_NoBody(), on_event=events.append)
     rec = ex.rec
