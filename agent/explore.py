@@ -297,6 +297,12 @@ OIO = True
 OIO_GAP_M = 0.3
 OIO_ALONG_M = 0.2
 SKIPPED_DOOR_M = 1.5
+# The cf after an oo is measured from where it began, backed up to about its door, not from where the
+# oo settled 1.5 m on: a cf from a stop at a door point begins within ~1.5 m of its door too, so the
+# two compare.  Measured from the oo's end (before session 28), a cf after an oo read up to 1.85 m
+# shorter than one from a stop at the same door: two of the three doors SKIPPED_DOOR put in on eval
+# came from such a cf that read 0.0 m (1000006, 1000008: an office's picture written twice, its two
+# door points then joined as if a door between had been skipped).
 # After an oo the robot stands about 1.4 m past its door (executor.CF_START_AHEAD_M), past pictures
 # that hang up to ~1.3 m ahead at the side, which a cf from there never sees pass: with the floor
 # plans' picture placement, the first cf after most oo then skips the next door (of 240 oo on the
@@ -1112,8 +1118,8 @@ class Explorer:
             came_by = self.came_by
             back = BACK_AFTER_OO_M if came_by in ("ool", "oor") else 0.0
             self._straight(-back)
-            end = self._open_cf(self._marks(here))
-            end.metres = max(0.0, end.metres - back)
+            end = self._open_cf(self._marks(here))     # metres from where it began: after an oo, backed up
+                                                        # to about its door, as a cf from a stop begins
             node = self._surveyed(self._node_of(end, survey=True))
             if node is not None and came_by in ("ool", "oor") and self._other_way_out(here, node):
                 moved, at = True, node

@@ -190,6 +190,20 @@ def test_a_cf_right_after_an_oo_backs_up_first_and_only_then():
         assert ex.cf_m == [] and (here, "cf") in ex.impossible
 
 
+def test_a_cf_after_an_oo_is_measured_from_where_it_began_after_backing_up(monkeypatch):
+    """The cf after an oo backs BACK_AFTER_OO_M first, to about its door; its length counts from there,
+    as a cf from a stop at a door point does, so that the two compare (SKIPPED_DOOR)."""
+    from agent.explore import BACK_AFTER_OO_M, CfEnd, Sighting
+    ex = Explorer(_LogBody())
+    here = ex.rec.door({"L1": "left"})
+    monkeypatch.setattr(ex, "_open_cf", lambda ignore=frozenset(), lost=False: CfEnd(
+        "door", [Sighting("right", [(RGB, 30)], Counter({"L2": 3}))], 20, 1.0))
+    monkeypatch.setattr(ex, "_node_of", lambda end, survey=False: ex.rec.door({"L2": "right"}))
+    ex.came_by = "oor"
+    ex._try(here, "cf")
+    assert ex.cf_m == [(here, "door-L2-right", 1.0)] and 1.0 < BACK_AFTER_OO_M
+
+
 def test_a_start_picture_passing_far_into_the_cf_is_another_picture(monkeypatch):
     """A cf ignores its start's own pictures, which pass within its first metre; one named as the
     start's that passes MARK_PASS_M or more on is another picture taken for it: the cf ends there
