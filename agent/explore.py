@@ -95,6 +95,7 @@ from agent.perception_models import FOV_DEG, PICTURE_PROB
 
 START = "start"                     # the key of the start office until its picture is known
 OBJ_MIN = PICTURE_PROB              # sigmoid(objectness) of a region that shows a picture
+OTHER_SIDE = {"left": "right", "right": "left"}
 EDGE_COLUMNS = 2                    # as the executor: the outer columns where a passing picture leaves the view
 TRACK_MIN_FRAMES = 3                # a picture tracked at least this long before it counts as passed
 AHEAD_REGIONS = 6                   # a picture straight ahead this big (regions over OBJ_MIN): wall ahead
@@ -842,7 +843,7 @@ class Explorer:
         desc, obj = self.memory.detector._regions(look.rgb)
         r = max(far, key=lambda k: float(obj[0, k]))
         keep = [k for k in range(obj.shape[1]) if abs(k % cols - r % cols) <= 1]      # that picture's regions
-        s = Sighting("right" if side == "left" else "left", [(look.rgb, r)], Counter(), [self.steps])
+        s = Sighting(OTHER_SIDE[side], [(look.rgb, r)], Counter(), [self.steps])
         s.votes[self.eyes.identify(desc[:, keep], obj[:, keep])] += 1
         return [s]
 
@@ -934,7 +935,7 @@ class Explorer:
         """The heading picture ``name`` should pass on ``side`` at, from where it passed before."""
         if (name, side) in self.headings:
             return self.headings[(name, side)]
-        other = {"left": "right", "right": "left"}.get(side)
+        other = OTHER_SIDE.get(side)
         if other is not None and (name, other) in self.headings:
             return self.headings[(name, other)] + math.pi
         return None
@@ -1036,7 +1037,7 @@ class Explorer:
             point = self.rec.resolve(point)
             if self.rec.resolve(self.door_at[(key, side)]) != point:
                 continue
-            other = "right" if side == "left" else "left"
+            other = OTHER_SIDE[side]
             for k, s in (self.rec.graph.nodes[point].get("doors") or {}).items():
                 d = self.door_at.get((k, s))
                 facing = self.rec.resolve("office-" + k)
@@ -1167,7 +1168,7 @@ class Explorer:
         self.moved_by = "cf"
         self._cf_on(self._behavior("cf"), START_ON_M)
         self._turn_round()
-        back = "left" if side == "right" else "right"
+        back = OTHER_SIDE[side]
         end = self._open_cf()
         self.activations += 1
         if end.kind == "door" and end.sightings[0].side != back and end.steps < START_CF_STEPS:
