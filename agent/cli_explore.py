@@ -153,6 +153,10 @@ def explore_building(seed: int, offices: int = DEFAULT_OFFICES, start: str = "O1
     if res.uncut is not None:
         before = score_graph(res.uncut, truth, table) if res.cut else score     # nothing cut: the same graph
         score["before_cut"] = {k: before[k] for k in ("precision", "recall", "edges")}
+    score["completed"] = res.completed
+    if res.uncompleted is not None:
+        before = score_graph(res.uncompleted, truth, table) if res.completed else score
+        score["before_completion"] = {k: before[k] for k in ("precision", "recall", "edges")}
     score["_objects"] = {"graph": res.graph, "memory": res.memory, "plan": plan, "truth": truth,
                          "trajectory": [p[:2] for p in body.poses],
                          "marks": [(*body.poses[i][:2], str(n), ok) for i, n, ok in ends]}
@@ -197,6 +201,8 @@ def _print_event(e) -> None:
         print(f"  {e.index:4d} skipped door: cf {u} -> {v} (not -> {e.place}; {e.detail})", flush=True)
     elif e.kind == "misnamed hall":
         print(f"  {e.index:4d} new hall mouth {e.place}: its picture was taken for another's ({e.detail})", flush=True)
+    elif e.kind == "completed":
+        print(f"  {e.index:4d} from the corridor's order: {e.detail}", flush=True)
     elif e.kind in ("split", "reordered"):
         u, _, v = e.triplet
         how = "split into" if e.kind == "split" else "put in door order:"

@@ -63,6 +63,10 @@ How it recognises places (all from images):
 * a door point with no way on (every io failed, no cf out left to try) is dropped and its picture
   ignored (DROP_DEAD_ENDS); a cf after an oo that ends where the other direction of the same door
   leads records nothing: the oo went the other way (OTHER_WAY_OUT).
+* the finished graph is completed from each corridor's one order of doors (CORRIDOR_ORDER,
+  :mod:`agent.corridor_order`): the other direction re-routes a cf that skipped doors and supplies a
+  cf this direction never followed; an io never tried where one known office's picture passed is
+  added (INFER_UNTRIED_IO).  Such edges are marked ``inferred``.
 
 Names: offices ``office-L3`` (by the picture beside their door), door points ``door-L3-left``
 (the door of ``office-L3`` on the robot's left), hall mouths and junction arrivals by their picture
@@ -86,6 +90,7 @@ from typing import Callable
 import networkx as nx
 import numpy as np
 
+from agent.corridor_order import fill_reverse, infer_untried_io, repair_skips
 from agent.executor import CF_EDGE_AFTER_M, Executor, image_changed
 from agent.ground_truth import MERGE_DISTANCE
 from agent.guided import GraphRecorder
@@ -312,6 +317,16 @@ SKIPPED_DOOR_M = 1.5
 # corridor before that cf puts those pictures in view (50 skip), while the picture of a door that
 # shares the start's stop stays out of it (none; 5 at 2.0 m).
 BACK_AFTER_OO_M = 1.5
+# The finished graph is completed from each corridor's one order of doors (agent.corridor_order): a
+# cf that skipped doors the other direction has between its ends is re-routed through them, a cf the
+# other direction implies where this one has none is added, and (INFER_UNTRIED_IO) an io never tried
+# at a door point whose side shows one known office's picture is added.  On session 29's 20 eval
+# explorations (the same paths: it runs after them): precision 92.40 -> 92.86 -> 92.87 -> 93.00%,
+# recall 91.86 -> 92.23 -> 92.42 -> 93.28% for those three steps (val 500000-500005: 87.70 -> 87.70
+# -> 87.42 -> 87.58%, 81.37 -> 81.37 -> 81.37 -> 82.30%: one wrong cf read off the other direction);
+# every edge added is marked ``inferred``.
+CORRIDOR_ORDER = True
+INFER_UNTRIED_IO = True
 # A cf's start's own pictures (``ignore`` of _open_cf) pass, if at all, within its first metre; one
 # named so that passes this far on is another picture taken for it, written as new (eval 1000014,
 # where O2's door points were never found before: recall 71 -> 90%; O2's picture is blue on black,
@@ -536,6 +551,8 @@ class ExploreResult:
     merged: list[tuple[str, str]] = field(default_factory=list)   # (kept, dropped) door points (MERGE_FACING)
     split: list[tuple[str, str]] = field(default_factory=list)    # (first, second) door points (SPLIT_FACING)
     skipped: list[tuple[str, str]] = field(default_factory=list)  # cf made to end at a skipped door (SKIPPED_DOOR)
+    completed: list[str] = field(default_factory=list)   # what the corridor order changed (CORRIDOR_ORDER)
+    uncompleted: nx.DiGraph | None = None                # the graph before that (benchmarks score both)
 
 
 class Gyro:
@@ -1604,8 +1621,25 @@ class Explorer:
             here = at
         uncut = self.rec.graph.copy()
         cut = self._cut_doorless() if CUT_DOORLESS else []
-        untried = [f"{n} {b}" for n, b in self._todo()]
+        todo = self._todo()
+        untried = [f"{n} {b}" for n, b in todo]
         failed = sorted(f"{n} {b}" for n, b in self.impossible if n not in cut)
+        uncompleted = self.rec.graph.copy()
+        completed = self._complete(todo) if CORRIDOR_ORDER else []
         return ExploreResult(self.rec.graph, self.memory, self.activations, self.steps, untried, failed,
                              list(self.rec.conflicts), stopped, cut, uncut, list(self.merged), list(self.split),
-                             [(self.rec.resolve(u), self.rec.resolve(v)) for u, v, _ in self.inserted])
+                             [(self.rec.resolve(u), self.rec.resolve(v)) for u, v, _ in self.inserted],
+                             completed, uncompleted)
+
+    def _complete(self, untried: list[tuple[str, str]]) -> list[str]:
+        """The finished graph completed from each corridor's one order of doors (see CORRIDOR_ORDER);
+        returns what changed, one line each (also sent as events)."""
+        g, out = self.rec.graph, []
+        for u, v, chain in repair_skips(g):
+            out.append(f"cf {u} -> {v} skipped doors: now {' -> '.join(chain)}")
+        out += [f"cf {u} -> {v} inferred from the other direction" for u, v in fill_reverse(g)]
+        if INFER_UNTRIED_IO:
+            out += [f"{b} {p} -> {o} inferred: never tried" for p, b, o in infer_untried_io(g, untried)]
+        for line in out:
+            self.on_event(ExploreEvent("completed", self.activations, detail=line))
+        return out

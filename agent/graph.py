@@ -3,7 +3,8 @@
 A behavioral graph is a ``networkx.DiGraph`` whose nodes are places (offices, halls, junction
 arrivals, corridor points) with a ``kind`` attribute and optional ``name``, and whose edges carry a
 ``behavior`` from :data:`agent.vocabulary.BEHAVIORS` (a cf edge learned by exploring may also carry
-``same_stop``: two doors that one stop of the robot serves, see :func:`agent.executor.same_stop`).
+``same_stop``: two doors that one stop of the robot serves, see :func:`agent.executor.same_stop`; and
+any edge ``inferred``: added from the corridor's order of doors, never run, see :mod:`agent.corridor_order`).
 Two interchange forms:
 
 * networkx node-link JSON, ``nx.node_link_data(G, edges="links")`` (the maps in

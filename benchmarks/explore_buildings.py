@@ -11,7 +11,9 @@ guided-tour memory; success is the true place at the end (the office the robot r
 The summary's ``cf_by_picture_gap`` counts the cf edges between successive office entrances found
 and true, by how far apart their doors' pictures hang (:func:`cf_by_picture_gap`).  Its
 ``before_cut`` scores the same explorations before door points without an office were cut out of
-the graphs (``agent.explore.CUT_DOORLESS``; the robot's path does not depend on it).
+the graphs (``agent.explore.CUT_DOORLESS``; the robot's path does not depend on it), and its
+``before_completion`` before the graphs were completed from each corridor's order of doors
+(``agent.corridor_order``, after the cut; the path does not depend on it either).
 One core (torch threads 1); this takes minutes per building.
 """
 from __future__ import annotations
@@ -145,6 +147,7 @@ def main(argv=None) -> int:
         row.update(edges=s["edges"], untried=len(s["untried"]), failed=len(s["failed"]),
                    missing_places=len(s["missing_places"]), spurious_places=len(s["spurious_places"]),
                    per_behavior=s["per_behavior"], cut=s.get("cut", []), before_cut=s.get("before_cut"),
+                   completed=s.get("completed", []), before_completion=s.get("before_completion"),
                    merged=len(s.get("merged", [])), split=len(s.get("split", [])), split_right=true_cf_pairs(s, "split"),
                    skipped=len(s.get("skipped", [])), skipped_right=true_cf_pairs(s, "skipped"),
                    cf_by_picture_gap=cf_by_picture_gap(s["_objects"]["plan"], s["_objects"]["truth"],
@@ -186,6 +189,10 @@ def main(argv=None) -> int:
         precision, recall = _pooled([r["before_cut"] for r in rows])
         summary["before_cut"] = {"precision": precision, "recall": recall,
                                  "doors_cut": sum(len(r["cut"]) for r in rows)}
+    if all(r["before_completion"] for r in rows):   # the same explorations before agent.corridor_order
+        precision, recall = _pooled([r["before_completion"] for r in rows])
+        summary["before_completion"] = {"precision": precision, "recall": recall,
+                                        "changes": sum(len(r["completed"]) for r in rows)}
     if args.missions:
         summary["missions_learned"] = sum(r["missions"]["learned"] for r in rows)
         summary["missions_truth"] = sum(r["missions"]["truth"] for r in rows)

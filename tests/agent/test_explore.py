@@ -982,3 +982,24 @@ def test_the_dead_zone_count_finds_the_door_a_cf_after_an_oo_skips():
     assert [stops[b][("O1", "r")] for b in (0.0, 1.5, 3.0)] == ["skips to the corridor's end"] * 2 + ["right"]
     right = {b: sum(how == "right" for how in s.values()) for b, s in stops.items()}
     assert right[1.5] > right[0.0] and len(stops[0.0]) == len(stops[1.5])
+
+
+def test_the_finished_graph_is_completed_from_the_corridors_order_of_doors():
+    """A cf that the other direction shows passing a door is re-routed through that door's point, and
+    an io never tried where one known office's picture passed is added; each change is an event."""
+    events = []
+    ex = Explorer(_NoBody(), on_event=events.append)
+    rec = ex.rec
+    fwd = [rec.door({k: "left"}) for k in ("L1", "L2", "L3")]
+    back = [rec.door({k: "right"}) for k in ("L3", "L2", "L1")]
+    rec.add(fwd[0], "cf", fwd[1])
+    rec.add(fwd[1], "cf", fwd[2])
+    rec.add(back[0], "cf", back[2])                        # skipped L2's door coming back
+    rec.add(fwd[0], "iol", ex._office("L1"))
+    out = ex._complete([(fwd[0], "iol"), (back[1], "ior"), (back[2], "ior")])
+    g = rec.graph
+    assert [(u, v) for u, v, b in g.out_edges(back[0], data="behavior") if b == "cf"] == [(back[0], back[1])]
+    assert g.edges[back[1], back[2]] == {"behavior": "cf", "inferred": True}
+    assert g.edges[back[2], "office-L1"] == {"behavior": "ior", "inferred": True}
+    assert not g.has_edge(back[1], "office-L2")            # office-L2 was never entered: nothing to add
+    assert len(out) == 2 and [e.kind for e in events] == ["completed", "completed"]

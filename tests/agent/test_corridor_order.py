@@ -1,0 +1,78 @@
+"""Completing an explored graph from each corridor's one order of doors (agent.corridor_order)."""
+import networkx as nx
+
+from agent.corridor_order import fill_reverse, infer_untried_io, mirrors, repair_skips
+from agent.graph import check_graph
+
+
+def _corridor(right: list[str], left: list[str], forward: list[tuple[str, str]], back: list[tuple[str, str]]):
+    """Offices A, B, ... on the left going forward (``door-X-left``) and on the right coming back
+    (``door-X-right``); cf edges as given."""
+    g = nx.DiGraph()
+    for x in right:
+        g.add_node(f"door-{x}-left", kind="point", doors={x: "left"})
+        g.add_node(f"office-{x}", kind="office", landmark=x)
+    for x in left:
+        g.add_node(f"door-{x}-right", kind="point", doors={x: "right"})
+    for u, v in forward:
+        g.add_edge(f"door-{u}-left", f"door-{v}-left", behavior="cf")
+    for u, v in back:
+        g.add_edge(f"door-{u}-right", f"door-{v}-right", behavior="cf")
+    return g
+
+
+def _cf(g):
+    return sorted((u, v) for u, v, b in g.edges(data="behavior") if b == "cf")
+
+
+def test_mirrors_pair_the_two_directions_of_each_door():
+    g = _corridor("ABC", "AC", [("A", "B"), ("B", "C")], [("C", "A")])
+    assert mirrors(g) == {"door-A-left": "door-A-right", "door-A-right": "door-A-left",
+                          "door-C-left": "door-C-right", "door-C-right": "door-C-left"}
+
+
+def test_a_cf_that_skipped_a_door_goes_through_it_as_the_other_direction_says():
+    g = _corridor("ABC", "ABC", [("A", "B"), ("B", "C")], [("C", "A")])
+    done = repair_skips(g)
+    assert done == [("door-C-right", "door-A-right", ["door-C-right", "door-B-right", "door-A-right"])]
+    assert ("door-C-right", "door-B-right") in _cf(g) and ("door-B-right", "door-A-right") in _cf(g)
+    assert ("door-C-right", "door-A-right") not in _cf(g)
+    assert g.edges["door-B-right", "door-A-right"]["inferred"] is True
+    check_graph(g)
+
+
+def test_two_interleaved_skips_become_one_chain():
+    # forward A B C D; back: D -> B and C -> A, each skipping one door (the first cf after an oo)
+    g = _corridor("ABCD", "ABCD", [("A", "B"), ("B", "C"), ("C", "D")], [("D", "B"), ("C", "A")])
+    repair_skips(g)
+    back = [(u, v) for u, v in _cf(g) if u.endswith("-right")]
+    assert back == [("door-B-right", "door-A-right"), ("door-C-right", "door-B-right"),
+                    ("door-D-right", "door-C-right")]
+
+
+def test_directions_that_order_the_doors_in_contradiction_are_left_alone():
+    g = _corridor("ABC", "ABC", [("A", "B"), ("B", "C")], [("C", "B"), ("B", "A"), ("A", "C")])
+    g.remove_edge("door-C-right", "door-B-right")
+    g.add_edge("door-C-right", "door-A-right", behavior="cf")    # back: C -> A, A -> ... cycle with B
+    g.remove_edge("door-A-right", "door-C-right")
+    g.add_edge("door-A-right", "door-B-right", behavior="cf")    # A before B coming back: contradicts
+    before = _cf(g)
+    assert repair_skips(g) == []
+    assert _cf(g) == before
+
+
+def test_a_cf_the_other_direction_implies_is_added_only_where_none_is_known():
+    g = _corridor("ABC", "ABC", [("A", "B"), ("B", "C")], [("C", "B")])
+    assert fill_reverse(g) == [("door-B-right", "door-A-right")]
+    assert g.edges["door-B-right", "door-A-right"]["inferred"] is True
+    assert fill_reverse(g) == []                                  # nothing more to add
+
+
+def test_an_untried_io_enters_the_office_whose_picture_passed_on_that_side():
+    g = _corridor("AB", "AB", [("A", "B")], [("B", "A")])
+    g.nodes["door-B-left"]["doors"]["Z"] = "right"                # a facing door whose office is unknown
+    added = infer_untried_io(g, [("door-A-left", "iol"), ("door-B-left", "ior"), ("door-B-left", "cf"),
+                                 ("nowhere", "iol")])
+    assert added == [("door-A-left", "iol", "office-A")]
+    assert g.edges["door-A-left", "office-A"] == {"behavior": "iol", "inferred": True}
+    assert infer_untried_io(g, [("door-A-left", "iol")]) == []    # one io per side
