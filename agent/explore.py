@@ -57,6 +57,8 @@ How it recognises places (all from images):
   exits (HALL_EXITS_CHECK), a door's picture that only frontal views name, as a hall mouth's
   (HALL_NAMED_DOOR_NEW), and a picture that passes heading otherwise than the one it was named as
   did (COMPASS: the heading from the robot's own commanded turns, ``Gyro``).
+* a facing picture that nothing names, at a door point known by its passing picture that holds one
+  picture on that side already, is taken for that one (FACING_KNOWN), not written again.
 * facing doors (both doors of one point measured by io odometry within OIO_GAP_M): each office
   tries oio into the other; one that ends in an office having crossed the corridor straight (its own
   commands integrated in the compass's frame, ``TrackOdometer``) records the facing one (OIO).
@@ -327,6 +329,16 @@ BACK_AFTER_OO_M = 1.5
 # every edge added is marked ``inferred``.
 CORRIDOR_ORDER = True
 INFER_UNTRIED_IO = True
+# A facing picture (one view at the frame's other edge, then the look) that nothing names, at a door
+# point whose passing picture is known and that holds one picture on that side already, is that
+# picture: written anew it names the same office (two names on one side of a point are merged).  In
+# session 29's eval 1000006 O8's picture was written 14 times, 13 of them as the facing picture of one
+# door point where the robot relocalised again and again; door points ended with 7 and 4 names on one
+# side in 1000007, 3 in 1000016 and 1000018.  Eval (the README's status commands): 93.00 / 93.28% ->
+# 93.04 / 93.56% (1037 -> 1043 right, 985 -> 988 found, places never found 10 -> 8; only 1000006,
+# 1000007 and 1000018 changed), missions 25 / 28 of 30 both times; val 500000-500005 87.6 / 82.3% ->
+# 93.0 / 87.6% (500003 and 500004 changed).
+FACING_KNOWN = True
 # A cf's start's own pictures (``ignore`` of _open_cf) pass, if at all, within its first metre; one
 # named so that passes this far on is another picture taken for it, written as new (eval 1000014,
 # where O2's door points were never found before: recall 71 -> 90%; O2's picture is blue on black,
@@ -918,10 +930,10 @@ class Explorer:
                 if a.get("kind") == "hall" and a.get("landmark")}
 
     # ---------------------------------------------------------------- pictures -> names
-    def _name_of(self, s: Sighting) -> str:
+    def _name_of(self, s: Sighting, fallback: str | None = None) -> str:
         """The memory place of a sighting: the known picture its votes name (``_recognised``), else the
-        one its frontal views name, else a new place written from its views.  A name the sighting's
-        heading rules out (COMPASS) is never taken."""
+        one its frontal views name, else ``fallback`` (FACING_KNOWN), else a new place written from its
+        views.  A name the sighting's heading rules out (COMPASS) is never taken."""
         known = None if s.fresh else _recognised(s.votes)
         if known and self._compass_contradicts(known, s):
             s.fresh, known = True, None
@@ -934,6 +946,8 @@ class Explorer:
             if known and not s.fresh and not (HALL_NAMED_DOOR_NEW and known in self._hall_pictures()) \
                     and not self._compass_contradicts(known, s):
                 return self._passed(known, s)
+        if fallback is not None and not s.fresh:
+            return self._passed(fallback, s)
         self._names += 1
         name = f"L{self._names}"
         n_track = 2 if s.side in ("left", "right") else WRITE_VIEWS
@@ -947,6 +961,17 @@ class Explorer:
         self.on_event(ExploreEvent("wrote", self.activations, place=name, frames=frames,
                                    regions=[v[1] for v in views]))
         return self._passed(name, s)
+
+    def _known_facing(self, pairs: dict[str, str], s: Sighting) -> str | None:
+        """The picture already known on ``s``'s side of the door point that the passing picture (the
+        first of ``pairs``) names, if exactly one (FACING_KNOWN)."""
+        name, side = next(iter(pairs.items()))
+        point = self.rec._doors.get((name, side))
+        if not FACING_KNOWN or point is None or self.rec.resolve(point) not in self.rec.graph:
+            return None
+        doors = self.rec.graph.nodes[self.rec.resolve(point)].get("doors") or {}
+        keys = [k for k, side_k in doors.items() if side_k == s.side and k != START]
+        return keys[0] if len(keys) == 1 else None
 
     def _side_heading(self, name: str, side: str) -> float | None:
         """The heading picture ``name`` should pass on ``side`` at, from where it passed before."""
@@ -1002,7 +1027,9 @@ class Explorer:
         ``survey``: a known hall mouth is surveyed again, and one whose exits come out otherwise is
         another mouth whose picture was taken for the known one's (HALL_EXITS_CHECK)."""
         if end.kind == "door":
-            pairs = {self._name_of(s): s.side for s in end.sightings}
+            pairs: dict[str, str] = {}
+            for s in end.sightings:                  # the passing picture first, then the facing one
+                pairs[self._name_of(s, self._known_facing(pairs, s) if pairs else None)] = s.side
             for name in pairs:
                 if name in self.rec.graph and self.rec.graph.nodes[name].get("kind") == "junction":
                     return name                      # a junction picture beside the corridor

@@ -353,6 +353,26 @@ def test_a_door_picture_whose_frontal_views_name_a_hall_is_written_as_new(monkey
     assert ex._name_of(seen()) == "L6" and ex._names == 6
 
 
+def test_an_unnamed_facing_picture_is_the_one_its_door_point_holds_on_that_side(monkeypatch):
+    """A facing picture that neither its view nor the look names, at a door point whose passing
+    picture is known and that holds one picture on that side, is that picture (FACING_KNOWN); at a
+    point with none there, or with a new passing picture, it is written as new."""
+    from agent.explore import CfEnd, Sighting
+    ex = Explorer(_NoBody())
+    ex._names = 9
+    point = ex.rec.door({"L2": "right", "L7": "left"})
+    monkeypatch.setattr(ex, "_look_at", lambda side: ([(RGB, 0)], [0], Counter({None: 3})))
+    monkeypatch.setattr(ex.memory, "write", lambda *a, **k: None)
+    passing = lambda: Sighting("right", [(RGB, 0)], Counter({"L2": 3}), [0], [2])
+    facing = lambda: Sighting("left", [(RGB, 0)], Counter({None: 1}), [0], [2])
+    assert ex._node_of(CfEnd("door", [passing(), facing()], 10, 3.0)) == point
+    assert ex.rec.graph.nodes[point]["doors"] == {"L2": "right", "L7": "left"} and ex._names == 9
+    other = ex.rec.door({"L3": "right"})
+    got = ex._node_of(CfEnd("door", [Sighting("right", [(RGB, 0)], Counter({"L3": 3}), [0], [2]), facing()], 10, 3.0))
+    assert got == other and ex.rec.graph.nodes[other]["doors"] == {"L3": "right", "L10": "left"}
+    assert ex._name_of(facing()) == "L11"                 # no door point to go by: a new picture
+
+
 def test_a_cf_after_an_oo_that_went_the_wrong_way_records_nothing():
     """Office O's left-hand door point l leads by cf to p.  A cf after oor that ends at p must have
     started at l, not at O's right-hand point r: nothing is recorded.  A point of another office may
