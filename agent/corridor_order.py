@@ -16,8 +16,9 @@ from collections import defaultdict
 
 import networkx as nx
 
+from agent.vocabulary import SUBGOAL_OF
+
 OTHER_SIDE = {"left": "right", "right": "left"}
-SIDE_IO = {"left": "iol", "right": "ior"}
 
 
 def _door_points(graph: nx.DiGraph) -> list[str]:
@@ -137,9 +138,9 @@ def infer_untried_io(graph: nx.DiGraph, untried: list[tuple[str, str]]) -> list[
     In place; returns the added triplets."""
     added = []
     for point, behavior in untried:
-        if behavior not in SIDE_IO.values() or point not in graph:
+        if behavior not in ("iol", "ior") or point not in graph:
             continue
-        side = "left" if behavior == "iol" else "right"
+        side = SUBGOAL_OF[behavior]
         keys = [k for k, s in (graph.nodes[point].get("doors") or {}).items() if s == side]
         office = f"office-{keys[0]}" if len(keys) == 1 else None
         if office in graph and not any(b == behavior for _, _, b in graph.out_edges(point, data="behavior")):

@@ -92,7 +92,7 @@ from typing import Callable
 import networkx as nx
 import numpy as np
 
-from agent.corridor_order import fill_reverse, infer_untried_io, repair_skips
+from agent.corridor_order import OTHER_SIDE, fill_reverse, infer_untried_io, repair_skips
 from agent.executor import CF_EDGE_AFTER_M, Executor, image_changed
 from agent.ground_truth import MERGE_DISTANCE
 from agent.guided import GraphRecorder
@@ -102,7 +102,6 @@ from agent.perception_models import FOV_DEG, PICTURE_PROB
 
 START = "start"                     # the key of the start office until its picture is known
 OBJ_MIN = PICTURE_PROB              # sigmoid(objectness) of a region that shows a picture
-OTHER_SIDE = {"left": "right", "right": "left"}
 EDGE_COLUMNS = 2                    # as the executor: the outer columns where a passing picture leaves the view
 TRACK_MIN_FRAMES = 3                # a picture tracked at least this long before it counts as passed
 AHEAD_REGIONS = 6                   # a picture straight ahead this big (regions over OBJ_MIN): wall ahead
