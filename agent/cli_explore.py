@@ -126,6 +126,7 @@ def explore_building(seed: int, offices: int = DEFAULT_OFFICES, start: str = "O1
         world.reset_robot(*office_start_pose(plan, start, pose_seed))
         body = _PoseLog(SimBody(world), world)
         writes: list = []
+        same: list = []                             # pictures found by their keys to be written ones
         ends: list[tuple[int, int, bool]] = []      # (pose index, activation number, recorded something)
 
         def events(e):
@@ -133,6 +134,8 @@ def explore_building(seed: int, offices: int = DEFAULT_OFFICES, start: str = "O1
                 ends.append((len(body.poses) - 1, e.index, bool(e.ok)))
             if e.kind == "wrote":
                 writes.append((e.place, list(e.frames), list(e.regions)))
+            if e.kind == "same keys":
+                same.append((e.place, list(e.frames), list(e.regions)))
             if on_event:
                 on_event(e)
 
@@ -142,6 +145,7 @@ def explore_building(seed: int, offices: int = DEFAULT_OFFICES, start: str = "O1
         res = ex.run()
         seconds = time.perf_counter() - t0
         table = landmark_table(world, body.poses, writes)
+        seen_again = landmark_table(world, body.poses, [(str(i), f, r) for i, (_, f, r) in enumerate(same)])
     finally:
         world.close()
     score = score_graph(res.graph, truth, table)
@@ -154,6 +158,9 @@ def explore_building(seed: int, offices: int = DEFAULT_OFFICES, start: str = "O1
         before = score_graph(res.uncut, truth, table) if res.cut else score     # nothing cut: the same graph
         score["before_cut"] = {k: before[k] for k in ("precision", "recall", "edges")}
     score["completed"] = res.completed
+    score["same_keys"] = {"pictures": len(same),          # SAME_KEYS: how many, and how many truly that picture
+                          "right": sum(table.get(name) is not None and seen_again.get(str(i)) == table[name]
+                                       for i, (name, _, _) in enumerate(same))}
     if res.uncompleted is not None:
         before = score_graph(res.uncompleted, truth, table) if res.completed else score
         score["before_completion"] = {k: before[k] for k in ("precision", "recall", "edges")}
@@ -175,6 +182,8 @@ def _print_event(e) -> None:
         print(f"  {e.index:4d} {e.kind} {e.place or ''} {e.detail}", flush=True)
     elif e.kind == "wrote":
         print(f"  {e.index:4d} wrote {e.place}", flush=True)
+    elif e.kind == "same keys":
+        print(f"  {e.index:4d} not written: its keys are {e.place}'s", flush=True)
     elif e.kind == "left hall":
         print(f"  {e.index:4d} lost inside a hall: {'left it' if e.ok else 'still in it'} by cf", flush=True)
     elif e.kind == "surveyed":
@@ -239,6 +248,9 @@ def run(args: argparse.Namespace) -> int:
     for b, r in score["per_behavior"].items():
         print(f"  {b:4s} precision {pct(r['precision']):>6s}  recall {pct(r['recall']):>6s}  "
               f"({r['correct']}/{r['learned']} learned, {r['truth']} true)")
+    if score["same_keys"]["pictures"]:
+        print(f"pictures named by their keys instead of written anew: {score['same_keys']['pictures']} "
+              f"({score['same_keys']['right']} truly that picture)")
     if score["untried"]:
         print(f"not reached within the budget: {len(score['untried'])} (place, behavior) pairs")
     if args.graph_out:

@@ -343,6 +343,29 @@ FACING_KNOWN = True
 # where O2's door points were never found before: recall 71 -> 90%; O2's picture is blue on black,
 # that of its neighbour on the wall, the start office O1, black on blue).
 MARK_PASS_M = 2.5
+# A picture about to be written anew whose keys (the views it would be written from) agree with one
+# picture's keys already written (mean cosine over slot pairs, KEYS_SAME_COS or more) is that picture
+# seen again: lmpd's per-view score missed it, but keys made from the same views of one picture agree
+# far more than those of two pictures do (session 30, a one-off script over the memories that session
+# 29's code wrote on the 20 eval buildings: of 70 pairs of names written for one place, 56 at 0.8 or
+# more; of 1586 pairs of different places one, 0.86, where a pair of the same place scored 0.88).
+# The best such picture is taken; its keys get the new views as more slots.  Not for a sighting taken
+# for a picture it cannot be (``fresh``), nor for a name the compass or a hall rules out.  Off: it
+# changes the path, and the buildings it changed went both ways.  Eval (the README's status
+# commands): 93.04 / 93.56% -> 93.98 / 93.75% (1043 -> 1014 right of 1121 -> 1079 learned edges,
+# 988 -> 990 found; 150 -> 136 activations; 1000011 90.8 / 98.0 -> 98.1 / 100, 1000008 84.1 / 90.4 ->
+# 90.6 / 92.3, 1000012 100 / 94.2 -> 100 / 100, but 1000016 85.9 / 90.7 -> 90.0 / 81.5, 1000004 87.0 /
+# 88.5 -> 83.9 / 86.5), missions 25 -> 24 of 30 (2 unplannable: an office never found); val
+# (``--split val --first F --buildings 2 --offices 8``, F = 0, 2, 4) 92.95 / 87.58% -> 91.64 / 82.92%
+# (290 -> 274 right of 312 -> 299, 282 -> 267 found; 500004 91.4 / 94.4 -> 87.0 / 74.1, 500003
+# 98.2 / 100 -> 94.3 / 92.6).  The namings themselves were right: ``behavenav explore --seed S
+# --offices 8 --json s.json`` with it on, ``same_keys`` in the JSON, 3 of 3 for S = 500004 and 2 of 2
+# for 1000004 (``--max-activations 50``, 1000016: 1 of 1).  What goes worse is what follows, not yet
+# worked out: in 500004 a chs (activation 93) wrote one picture and named the next by its keys on
+# the way, and an office entered later by the first was left to another door point (97: oor
+# office-L11 -> door-L2-right); many edges after it went wrong.
+SAME_KEYS = False
+KEYS_SAME_COS = 0.8
 IO_TURN_DEG = 45.0
 IO_NEAR_M = 0.4                     # forward travel below this: the door was beside the robot ...
 IO_TURN_LEAD_M = (0.13, 0.43)       # ... and the door this much further on (below IO_NEAR_M, above it;
@@ -534,7 +557,8 @@ class ExploreEvent:
     hall" (``place``: a new hall mouth whose picture was taken for a known mouth's of other exits),
     "dropped door" / "dropped dead end" (``place``: a doorless point dropped, ``detail``: the point whose
     cf is tried again), "compass" (``place``: a known picture that a sighting passed heading otherwise
-    than it did before, COMPASS)."""
+    than it did before, COMPASS), "same keys" (``place``: the written picture a picture about to be
+    written anew was found to be by its keys, SAME_KEYS; ``frames`` as for "wrote")."""
     kind: str
     index: int
     behavior: str = ""
@@ -947,19 +971,43 @@ class Explorer:
                 return self._passed(known, s)
         if fallback is not None and not s.fresh:
             return self._passed(fallback, s)
-        self._names += 1
-        name = f"L{self._names}"
         n_track = 2 if s.side in ("left", "right") else WRITE_VIEWS
         pick = sorted(range(len(s.views)), key=lambda i: (s.sizes[i] if s.sizes else 0, i))[-n_track:]
         views = [s.views[i] for i in pick]          # the track's views where the picture looked biggest
         frames = [s.steps[i] for i in pick]
         views, frames = views + more, frames + at
         rows, cols = self.eyes.rows, self.eyes.cols
-        self.memory.write(name, np.stack([v[0] for v in views]),
-                          boxes=np.array([region_box(v[1], rows, cols) for v in views]))
+        keys = self.memory.detector.keys(np.stack([v[0] for v in views]),
+                                         boxes=np.array([region_box(v[1], rows, cols) for v in views]))
+        same = self._same_keys(keys, s) if SAME_KEYS and not s.fresh else None
+        if same is not None:
+            self.memory.add_keys(same, keys)
+            self.on_event(ExploreEvent("same keys", self.activations, place=same, frames=frames,
+                                       regions=[v[1] for v in views]))
+            return self._passed(same, s)
+        self._names += 1
+        name = f"L{self._names}"
+        self.memory.add_keys(name, keys)
         self.on_event(ExploreEvent("wrote", self.activations, place=name, frames=frames,
                                    regions=[v[1] for v in views]))
         return self._passed(name, s)
+
+    def _same_keys(self, keys: np.ndarray, s: Sighting) -> str | None:
+        """The written picture whose keys agree with ``keys`` (SAME_KEYS), if one does and nothing
+        rules it out for sighting ``s``."""
+        unit = lambda k: k / np.maximum(np.linalg.norm(k, axis=1, keepdims=True), 1e-9)
+        q, best, best_cos = unit(keys), None, KEYS_SAME_COS
+        for place in self.memory.places:
+            if place == START:
+                continue
+            cos = float((q @ unit(self.memory.keys_of(place)).T).mean())
+            if cos >= best_cos:
+                best, best_cos = place, cos
+        if best is None or self._compass_contradicts(best, s):
+            return None
+        if HALL_NAMED_DOOR_NEW and s.side in ("left", "right") and best in self._hall_pictures():
+            return None
+        return best
 
     def _known_facing(self, pairs: dict[str, str], s: Sighting) -> str | None:
         """The picture already known on ``s``'s side of the door point that the passing picture (the

@@ -13,7 +13,9 @@ and true, by how far apart their doors' pictures hang (:func:`cf_by_picture_gap`
 ``before_cut`` scores the same explorations before door points without an office were cut out of
 the graphs (``agent.explore.CUT_DOORLESS``; the robot's path does not depend on it), and its
 ``before_completion`` before the graphs were completed from each corridor's order of doors
-(``agent.corridor_order``, after the cut; the path does not depend on it either).
+(``agent.corridor_order``, after the cut; the path does not depend on it either).  Its ``same_keys``
+counts the pictures not written anew because their keys agreed with a written picture's
+(``agent.explore.SAME_KEYS``) and how many of them really showed that picture.
 One core (torch threads 1); this takes minutes per building.
 """
 from __future__ import annotations
@@ -148,6 +150,7 @@ def main(argv=None) -> int:
                    missing_places=len(s["missing_places"]), spurious_places=len(s["spurious_places"]),
                    per_behavior=s["per_behavior"], cut=s.get("cut", []), before_cut=s.get("before_cut"),
                    completed=s.get("completed", []), before_completion=s.get("before_completion"),
+                   same_keys=s.get("same_keys", {"pictures": 0, "right": 0}),
                    merged=len(s.get("merged", [])), split=len(s.get("split", [])), split_right=true_cf_pairs(s, "split"),
                    skipped=len(s.get("skipped", [])), skipped_right=true_cf_pairs(s, "skipped"),
                    cf_by_picture_gap=cf_by_picture_gap(s["_objects"]["plan"], s["_objects"]["truth"],
@@ -185,6 +188,8 @@ def main(argv=None) -> int:
     summary["splits_right"] = sum(r["split_right"] for r in rows)       # ... of them a true pair in the true order
     summary["skipped_doors"] = sum(r["skipped"] for r in rows)          # cf made to end at a door it passed unseen
     summary["skipped_right"] = sum(r["skipped_right"] for r in rows)    # ... of them a ground-truth cf edge
+    summary["same_keys"] = {k: sum(r["same_keys"][k] for r in rows)    # pictures named by their keys
+                            for k in ("pictures", "right")}             # (SAME_KEYS), and truly that one
     if all(r["before_cut"] for r in rows):          # the same exploration without cutting door points out
         precision, recall = _pooled([r["before_cut"] for r in rows])
         summary["before_cut"] = {"precision": precision, "recall": recall,

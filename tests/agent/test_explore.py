@@ -345,7 +345,7 @@ def test_a_door_picture_whose_frontal_views_name_a_hall_is_written_as_new(monkey
     ex._names = 5
     said = {}
     monkeypatch.setattr(ex, "_look_at", lambda side: ([(RGB, 0)], [0], Counter({said["name"]: 3})))
-    monkeypatch.setattr(ex.memory, "write", lambda *a, **k: None)
+    monkeypatch.setattr(ex.memory, "add_keys", lambda *a, **k: None)     # nothing written
     seen = lambda: Sighting("left", [(RGB, 0)], Counter({None: 2}), [0], [2])
     said["name"] = "L2"
     assert ex._name_of(seen()) == "L2"
@@ -362,7 +362,7 @@ def test_an_unnamed_facing_picture_is_the_one_its_door_point_holds_on_that_side(
     ex._names = 9
     point = ex.rec.door({"L2": "right", "L7": "left"})
     monkeypatch.setattr(ex, "_look_at", lambda side: ([(RGB, 0)], [0], Counter({None: 3})))
-    monkeypatch.setattr(ex.memory, "write", lambda *a, **k: None)
+    monkeypatch.setattr(ex.memory, "add_keys", lambda *a, **k: None)     # nothing written
     passing = lambda: Sighting("right", [(RGB, 0)], Counter({"L2": 3}), [0], [2])
     facing = lambda: Sighting("left", [(RGB, 0)], Counter({None: 1}), [0], [2])
     assert ex._node_of(CfEnd("door", [passing(), facing()], 10, 3.0)) == point
@@ -371,6 +371,40 @@ def test_an_unnamed_facing_picture_is_the_one_its_door_point_holds_on_that_side(
     got = ex._node_of(CfEnd("door", [Sighting("right", [(RGB, 0)], Counter({"L3": 3}), [0], [2]), facing()], 10, 3.0))
     assert got == other and ex.rec.graph.nodes[other]["doors"] == {"L3": "right", "L10": "left"}
     assert ex._name_of(facing()) == "L11"                 # no door point to go by: a new picture
+
+
+def test_a_picture_whose_keys_agree_with_a_written_one_is_that_one(monkeypatch):
+    """SAME_KEYS on: a picture no view names, whose keys (made from the views it would be written from) agree with a
+    written picture's (mean cosine KEYS_SAME_COS or more), is that picture: no new name, its keys added
+    to that picture's slots.  Keys that agree less, or only with a picture the compass rules out, or a
+    sighting taken for a picture it cannot be (``fresh``), make a new picture."""
+    from agent.explore import KEYS_SAME_COS, Sighting
+    monkeypatch.setattr("agent.explore.SAME_KEYS", True)     # off by default (see its comment)
+    events = []
+    ex = Explorer(_NoBody(), on_event=events.append)
+    ex._names = 4
+    rng = np.random.default_rng(0)
+    a, b = rng.normal(size=(2, 16))
+    b -= a * (a @ b) / (a @ a)                                # orthogonal to a
+    near = a + 0.5 * np.linalg.norm(a) * b / np.linalg.norm(b)     # cosine 0.89 with a
+    assert KEYS_SAME_COS < 0.89
+    ex.memory.add_keys("L2", np.stack([a, a]))
+    monkeypatch.setattr(ex, "_look_at", lambda side: ([(RGB, 0)], [0], Counter({None: 3})))
+    keys = {}
+    monkeypatch.setattr(ex.memory.detector, "keys", lambda images, boxes=None: np.stack([keys["k"]] * len(images)))
+    seen = lambda fresh=False, heading=None: Sighting("right", [(RGB, 0)], Counter({None: 2}), [0], [2],
+                                                      heading=heading, fresh=fresh)
+    keys["k"] = near
+    assert ex._name_of(seen(heading=0.0)) == "L2" and ex._names == 4
+    assert ex.memory.places == ["L2"] and ex.memory.slots == 2 + 2 and [e.kind for e in events] == ["same keys"]
+    assert ex._name_of(seen(heading=math.pi)) == "L5"        # L2 passed on the right heading 0 before
+    assert ex.memory.places == ["L2", "L5"]
+    assert ex._name_of(seen(fresh=True)) == "L6"
+    keys["k"] = b
+    assert ex._name_of(seen()) == "L7"
+    monkeypatch.setattr("agent.explore.SAME_KEYS", False)
+    keys["k"] = near
+    assert ex._name_of(seen(heading=0.0)) == "L8"             # off: written anew as before
 
 
 def test_a_cf_after_an_oo_that_went_the_wrong_way_records_nothing():
@@ -400,7 +434,7 @@ def test_a_known_picture_passing_at_a_heading_it_cannot_have_is_written_as_new(m
     ex = Explorer(_NoBody(), on_event=events.append)
     ex._names = 2
     monkeypatch.setattr(ex, "_look_at", lambda side: ([(RGB, 0)], [0], Counter({"L2": 3})))
-    monkeypatch.setattr(ex.memory, "write", lambda *a, **k: None)
+    monkeypatch.setattr(ex.memory, "add_keys", lambda *a, **k: None)     # nothing written
     seen = lambda side, heading, name="L2": Sighting(side, [(RGB, 0)], Counter({name: 5}), [0], [2],
                                                     heading=heading)
     off = math.radians(COMPASS_DEG + 5)
