@@ -366,6 +366,14 @@ MARK_PASS_M = 2.5
 # office-L11 -> door-L2-right); many edges after it went wrong.
 SAME_KEYS = False
 KEYS_SAME_COS = 0.8
+# A ch or cc whose cf then found nothing (lost, a dead end) is not recorded: its corridor start would
+# be a place with nothing after it, and most such were no corridor at all (session 28's code on the
+# 20 eval and 6 val buildings: 12 dangling starts after a ch, 9 of them wrong, 8 where the ground
+# truth has no such exit, e.g. a hall mouth whose survey saw a corridor straight across).  The ch is
+# tried again instead.  Off: with SAME_KEYS on (session 30), eval 93.98 / 93.75% -> 94.04 / 93.28% (chs 89 / 95
+# -> 98 / 92%; 1000001 98.2 / 100 -> 100 / 100, 1000008 90.6 / 92.3 -> 92.3 / 92.3, 1000005 87.0 /
+# 87.0 -> 88.9 / 88.9, but 1000006 76.8 / 75.9 -> 69.8 / 64.8), missions 24 of 30 both.
+CH_NEEDS_CF = False
 IO_TURN_DEG = 45.0
 IO_NEAR_M = 0.4                     # forward travel below this: the door was beside the robot ...
 IO_TURN_LEAD_M = (0.13, 0.43)       # ... and the door this much further on (below IO_NEAR_M, above it;
@@ -1228,11 +1236,16 @@ class Explorer:
                 self._turn_round()
         else:                                     # ch*, cc*: into a corridor start, then on to what follows
             if self._execute(here, behavior, "?start", "point"):
-                start = self.rec.add(here, behavior, self.rec.anonymous("point", "start"))
+                anon = self.rec.anonymous("point", "start")
+                start = self.rec.add(here, behavior, anon)
                 self.activations += 1
                 end = self._open_cf()
                 node = self._surveyed(self._node_of(end, survey=True))
                 result = self.rec.add(start, "cf", node) if node is not None else None
+                if (result is None and CH_NEEDS_CF and start == anon and not self.rec.graph.out_degree(start)
+                        and anon not in self.rec._alias.values()):
+                    self.rec.graph.remove_node(start)      # nothing known follows: the ch's end is no place yet
+                    why = "no place after it: not recorded"
         self._learn_start_office()
         self._drop_doorless()
         if result is not None:

@@ -407,6 +407,26 @@ def test_a_picture_whose_keys_agree_with_a_written_one_is_that_one(monkeypatch):
     assert ex._name_of(seen(heading=0.0)) == "L8"             # off: written anew as before
 
 
+def test_a_ch_whose_cf_finds_no_place_is_not_recorded(monkeypatch):
+    """CH_NEEDS_CF on: a chs from a hall mouth whose cf then ends at a dead end records nothing (no
+    corridor start with nothing after it); the ch is tried again later.  One whose cf reaches a door
+    point records the start and the cf."""
+    from agent.explore import CfEnd
+    monkeypatch.setattr("agent.explore.CH_NEEDS_CF", True)     # off by default (see its comment)
+    ex = Explorer(_NoBody())
+    hall = ex.rec.place("L5", "hall", landmark="L5", exits="chs")
+    ex._execute = lambda here, b, target, kind: True
+    ex._open_cf = lambda ignore=frozenset(): CfEnd("dead end", [], 30)
+    ex._node_of = lambda end, survey=False: None
+    assert ex._try(hall, "chs") is None
+    assert list(ex.rec.graph.nodes) == ["L5"] and (hall, "chs") in ex._todo()
+    point = ex.rec.door({"L2": "left"})
+    ex._node_of = lambda end, survey=False: point
+    assert ex._try(hall, "chs") == point
+    (start,) = ex.rec.graph.successors(hall)
+    assert ex.rec.graph.edges[hall, start]["behavior"] == "chs" and ex.rec.graph.edges[start, point]["behavior"] == "cf"
+
+
 def test_a_cf_after_an_oo_that_went_the_wrong_way_records_nothing():
     """Office O's left-hand door point l leads by cf to p.  A cf after oor that ends at p must have
     started at l, not at O's right-hand point r: nothing is recorded.  A point of another office may
