@@ -370,9 +370,9 @@ KEYS_SAME_COS = 0.8
 # be a place with nothing after it, and most such were no corridor at all (session 28's code on the
 # 20 eval and 6 val buildings: 12 dangling starts after a ch, 9 of them wrong, 8 where the ground
 # truth has no such exit, e.g. a hall mouth whose survey saw a corridor straight across).  The ch is
-# tried again instead.  Off: with SAME_KEYS on (session 30), eval 93.98 / 93.75% -> 94.04 / 93.28% (chs 89 / 95
-# -> 98 / 92%; 1000001 98.2 / 100 -> 100 / 100, 1000008 90.6 / 92.3 -> 92.3 / 92.3, 1000005 87.0 /
-# 87.0 -> 88.9 / 88.9, but 1000006 76.8 / 75.9 -> 69.8 / 64.8), missions 24 of 30 both.
+# tried again instead.  Off: with SAME_KEYS on (session 30), eval 93.98 / 93.75% -> 94.04 / 93.28%
+# (chs 89 / 95 -> 98 / 92%; 1000001 98.2 / 100 -> 100 / 100, 1000008 90.6 / 92.3 -> 92.3 / 92.3,
+# 1000005 87.0 / 87.0 -> 88.9 / 88.9, but 1000006 76.8 / 75.9 -> 69.8 / 64.8), missions 24 of 30 both.
 CH_NEEDS_CF = False
 IO_TURN_DEG = 45.0
 IO_NEAR_M = 0.4                     # forward travel below this: the door was beside the robot ...
@@ -1003,12 +1003,9 @@ class Explorer:
     def _same_keys(self, keys: np.ndarray, s: Sighting) -> str | None:
         """The written picture whose keys agree with ``keys`` (SAME_KEYS), if one does and nothing
         rules it out for sighting ``s``."""
-        unit = lambda k: k / np.maximum(np.linalg.norm(k, axis=1, keepdims=True), 1e-9)
-        q, best, best_cos = unit(keys), None, KEYS_SAME_COS
-        for place in self.memory.places:
-            if place == START:
-                continue
-            cos = float((q @ unit(self.memory.keys_of(place)).T).mean())
+        best, best_cos = None, KEYS_SAME_COS
+        for place in self.memory.places:               # keys are unit vectors (LandmarkNet.keys)
+            cos = float((keys @ self.memory.keys_of(place).T).mean())
             if cos >= best_cos:
                 best, best_cos = place, cos
         if best is None or self._compass_contradicts(best, s):

@@ -386,7 +386,8 @@ def test_a_picture_whose_keys_agree_with_a_written_one_is_that_one(monkeypatch):
     rng = np.random.default_rng(0)
     a, b = rng.normal(size=(2, 16))
     b -= a * (a @ b) / (a @ a)                                # orthogonal to a
-    near = a + 0.5 * np.linalg.norm(a) * b / np.linalg.norm(b)     # cosine 0.89 with a
+    a, b = a / np.linalg.norm(a), b / np.linalg.norm(b)      # keys are unit vectors
+    near = (a + 0.5 * b) / np.linalg.norm(a + 0.5 * b)       # cosine 0.89 with a
     assert KEYS_SAME_COS < 0.89
     ex.memory.add_keys("L2", np.stack([a, a]))
     monkeypatch.setattr(ex, "_look_at", lambda side: ([(RGB, 0)], [0], Counter({None: 3})))
