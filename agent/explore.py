@@ -360,10 +360,12 @@ MARK_PASS_M = 2.5
 # (290 -> 274 right of 312 -> 299, 282 -> 267 found; 500004 91.4 / 94.4 -> 87.0 / 74.1, 500003
 # 98.2 / 100 -> 94.3 / 92.6).  The namings themselves were right: ``behavenav explore --seed S
 # --offices 8 --json s.json`` with it on, ``same_keys`` in the JSON, 3 of 3 for S = 500004 and 2 of 2
-# for 1000004 (``--max-activations 50``, 1000016: 1 of 1).  What goes worse is what follows, not yet
-# worked out: in 500004 a chs (activation 93) wrote one picture and named the next by its keys on
-# the way, and an office entered later by the first was left to another door point (97: oor
-# office-L11 -> door-L2-right); many edges after it went wrong.
+# for 1000004 (``--max-activations 50``, 1000016: 1 of 1).  What goes worse is what follows: a right
+# name joins the new place to whatever the graph already holds under it, errors included.  In 500004
+# (the same command with it off and on) the first chs into C3 (activation 10) ended at O2's door
+# point, which so took O7's new picture L4; at the second (93) that picture, named L4 by its keys,
+# took C3's first door to O2's point again (C3r cf EO2r, O8's io and oo there), and C3's doors were
+# never found (recall 94.4 -> 74.1%).  Written anew as L12 (off), it began a copy of its own, right.
 SAME_KEYS = False
 KEYS_SAME_COS = 0.8
 # A ch or cc whose cf then found nothing (lost, a dead end) is not recorded: its corridor start would
