@@ -976,8 +976,7 @@ class Explorer:
         if s.side in ("left", "right"):            # passing views are oblique: look at it face on first
             more, at, votes = self._look_at(s.side)
             known = _recognised(votes)
-            if known and not s.fresh and not (HALL_NAMED_DOOR_NEW and known in self._hall_pictures()) \
-                    and not self._compass_contradicts(known, s):
+            if known and not s.fresh and not self._ruled_out(known, s):
                 return self._passed(known, s)
         if fallback is not None and not s.fresh:
             return self._passed(fallback, s)
@@ -1010,11 +1009,13 @@ class Explorer:
             cos = float((keys @ self.memory.keys_of(place).T).mean())
             if cos >= best_cos:
                 best, best_cos = place, cos
-        if best is None or self._compass_contradicts(best, s):
-            return None
-        if HALL_NAMED_DOOR_NEW and s.side in ("left", "right") and best in self._hall_pictures():
-            return None
-        return best
+        return None if best is None or self._ruled_out(best, s) else best
+
+    def _ruled_out(self, name: str, s: Sighting) -> bool:
+        """Whether known picture ``name`` cannot be what sighting ``s`` shows: a hall mouth's picture
+        passing at the side (HALL_NAMED_DOOR_NEW), or a heading the compass rules out (COMPASS)."""
+        return ((HALL_NAMED_DOOR_NEW and s.side in ("left", "right") and name in self._hall_pictures())
+                or self._compass_contradicts(name, s))
 
     def _known_facing(self, pairs: dict[str, str], s: Sighting) -> str | None:
         """The picture already known on ``s``'s side of the door point that the passing picture (the
