@@ -184,6 +184,8 @@ def _print_event(e) -> None:
         print(f"  {e.index:4d} wrote {e.place}", flush=True)
     elif e.kind == "same keys":
         print(f"  {e.index:4d} not written: its keys are {e.place}'s", flush=True)
+    elif e.kind == "keys disagree":
+        print(f"  {e.index:4d} not {e.place}: {e.detail}", flush=True)
     elif e.kind == "left hall":
         print(f"  {e.index:4d} lost inside a hall: {'left it' if e.ok else 'still in it'} by cf", flush=True)
     elif e.kind == "surveyed":

@@ -368,6 +368,19 @@ MARK_PASS_M = 2.5
 # never found (recall 94.4 -> 74.1%).  Written anew as L12 (off), it began a copy of its own, right.
 SAME_KEYS = False
 KEYS_SAME_COS = 0.8
+# A picture the passing views' votes name is taken only if the sighting's own keys (pooled around the
+# tracked picture, as a written key is) agree with that picture's: mean cosine >= KEYS_KNOWN_COS;
+# else it is looked at face on, as an unnamed one is.  A vote scores the whole frame, so the other
+# picture of a facing pair can win it.  Session 31 (a one-off script logging every recognition of
+# session 29's code, the truth from the scorer's segmentation): on the 20 eval explorations 40 of 672
+# passing recognitions named the wrong picture; 26 of them had a cosine under 0.65 (9 of the 26 were
+# taken, the rest ruled out by other checks), against 4 of the 632 right ones (2 of them at a hall,
+# which the check leaves alone).  Val (6 buildings): 6 of 19 wrong (all taken) and 3 of 181 right
+# (2 at a hall) under 0.65; the other 13 wrong ones are look-alike pictures (cosine 0.70-0.91: 500001's and 500002's start office taken
+# for another office).  500004's first error (activation 10) is caught (0.645), but the frontal look
+# that follows names the same wrong picture.  Off: see the README ("Tried in session 31").
+KEYS_CHECK = False
+KEYS_KNOWN_COS = 0.65
 # A ch or cc whose cf then found nothing (lost, a dead end) is not recorded: its corridor start would
 # be a place with nothing after it, and most such were no corridor at all (session 28's code on the
 # 20 eval and 6 val buildings: 12 dangling starts after a ch, 9 of them wrong, 8 where the ground
@@ -568,7 +581,8 @@ class ExploreEvent:
     "dropped door" / "dropped dead end" (``place``: a doorless point dropped, ``detail``: the point whose
     cf is tried again), "compass" (``place``: a known picture that a sighting passed heading otherwise
     than it did before, COMPASS), "same keys" (``place``: the written picture a picture about to be
-    written anew was found to be by its keys, SAME_KEYS; ``frames`` as for "wrote")."""
+    written anew was found to be by its keys, SAME_KEYS; ``frames`` as for "wrote"), "keys disagree"
+    (``place``: a picture the votes named that the sighting's keys do not match, KEYS_CHECK)."""
     kind: str
     index: int
     behavior: str = ""
@@ -970,6 +984,8 @@ class Explorer:
         known = None if s.fresh else _recognised(s.votes)
         if known and self._compass_contradicts(known, s):
             s.fresh, known = True, None
+        if known and s.side != "hall" and self._keys_disagree(known, s.views):
+            known = None
         if known:
             return self._passed(known, s)
         more, at = [], []
@@ -985,9 +1001,7 @@ class Explorer:
         views = [s.views[i] for i in pick]          # the track's views where the picture looked biggest
         frames = [s.steps[i] for i in pick]
         views, frames = views + more, frames + at
-        rows, cols = self.eyes.rows, self.eyes.cols
-        keys = self.memory.detector.keys(np.stack([v[0] for v in views]),
-                                         boxes=np.array([region_box(v[1], rows, cols) for v in views]))
+        keys = self._view_keys(views)
         same = self._same_keys(keys, s) if SAME_KEYS and not s.fresh else None
         if same is not None:
             self.memory.add_keys(same, keys)
@@ -1000,6 +1014,25 @@ class Explorer:
         self.on_event(ExploreEvent("wrote", self.activations, place=name, frames=frames,
                                    regions=[v[1] for v in views]))
         return self._passed(name, s)
+
+    def _view_keys(self, views: list[tuple[np.ndarray, int]]) -> np.ndarray:
+        """Memory keys of (rgb, region) views of one picture, each pooled around its own region."""
+        rows, cols = self.eyes.rows, self.eyes.cols
+        return self.memory.detector.keys(np.stack([v[0] for v in views]),
+                                         boxes=np.array([region_box(v[1], rows, cols) for v in views]))
+
+    def _keys_disagree(self, name: str, views: list[tuple[np.ndarray, int]]) -> bool:
+        """Whether the views' own keys are too unlike picture ``name``'s for the votes' name to stand
+        (KEYS_CHECK): a vote scores the whole frame, so a facing or neighbouring picture in view can
+        win it, while a key is pooled around the tracked picture alone."""
+        if not KEYS_CHECK or not views or name not in self.memory.places:
+            return False
+        cos = float((self._view_keys(views) @ self.memory.keys_of(name).T).mean())
+        if cos >= KEYS_KNOWN_COS:
+            return False
+        self.on_event(ExploreEvent("keys disagree", self.activations, place=name,
+                                   detail=f"its keys' cosine to {name}'s is {cos:.2f}"))
+        return True
 
     def _same_keys(self, keys: np.ndarray, s: Sighting) -> str | None:
         """The written picture whose keys agree with ``keys`` (SAME_KEYS), if one does and nothing

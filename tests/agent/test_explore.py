@@ -408,6 +408,35 @@ def test_a_picture_whose_keys_agree_with_a_written_one_is_that_one(monkeypatch):
     assert ex._name_of(seen(heading=0.0)) == "L8"             # off: written anew as before
 
 
+def test_a_picture_the_votes_name_is_taken_only_if_its_keys_agree(monkeypatch):
+    """KEYS_CHECK on: passing views that vote for L2 name L2 when their keys (pooled around the tracked
+    picture) agree with L2's (mean cosine KEYS_KNOWN_COS or more); keys unlike L2's (the votes went to
+    another picture in view) leave the picture unnamed: it is looked at face on, and written anew if
+    that names nothing.  A hall's picture is left to the hall's own checks."""
+    from agent.explore import KEYS_KNOWN_COS, Sighting
+    monkeypatch.setattr("agent.explore.KEYS_CHECK", True)    # off by default (see its comment)
+    events = []
+    ex = Explorer(_NoBody(), on_event=events.append)
+    ex._names = 4
+    a, b = np.eye(16)[:2]                                    # unit keys, cosine 0
+    ex.memory.add_keys("L2", np.stack([a, a]))
+    looked = []
+    monkeypatch.setattr(ex, "_look_at", lambda side: looked.append(side) or ([(RGB, 0)], [0], Counter({None: 3})))
+    keys = {}
+    monkeypatch.setattr(ex.memory.detector, "keys", lambda images, boxes=None: np.stack([keys["k"]] * len(images)))
+    seen = lambda side="right": Sighting(side, [(RGB, 0)] * 3, Counter({"L2": 3}), [0, 1, 2], [2, 2, 2])
+    near = (a + 0.5 * b) / np.linalg.norm(a + 0.5 * b)       # cosine 0.89 with L2's keys
+    assert KEYS_KNOWN_COS < 0.89
+    keys["k"] = near
+    assert ex._name_of(seen()) == "L2" and not looked and not events
+    keys["k"] = b
+    assert ex._name_of(seen()) == "L5" and looked == ["right"]
+    assert [e.kind for e in events] == ["keys disagree", "wrote"] and events[0].place == "L2"
+    assert ex._name_of(seen("hall")) == "L2"
+    monkeypatch.setattr("agent.explore.KEYS_CHECK", False)
+    assert ex._name_of(seen()) == "L2"                        # off: the votes' name, as before
+
+
 def test_a_ch_whose_cf_finds_no_place_is_not_recorded(monkeypatch):
     """CH_NEEDS_CF on: a chs from a hall mouth whose cf then ends at a dead end records nothing (no
     corridor start with nothing after it); the ch is tried again later.  One whose cf reaches a door
