@@ -376,9 +376,12 @@ KEYS_SAME_COS = 0.8
 # passing recognitions named the wrong picture; 26 of them had a cosine under 0.65 (9 of the 26 were
 # taken, the rest ruled out by other checks), against 4 of the 632 right ones (2 of them at a hall,
 # which the check leaves alone).  Val (6 buildings): 6 of 19 wrong (all taken) and 3 of 181 right
-# (2 at a hall) under 0.65; the other 13 wrong ones are look-alike pictures (cosine 0.70-0.91: 500001's and 500002's start office taken
-# for another office).  500004's first error (activation 10) is caught (0.645), but the frontal look
-# that follows names the same wrong picture.  Off: see the README ("Tried in session 31").
+# (2 at a hall) under 0.65; the other 13 wrong ones are look-alike pictures (cosine 0.70-0.91:
+# 500001's and 500002's start office taken for another office).  On, with the status commands: eval
+# 93.04 / 93.56% -> 93.26 / 94.98%, missions 25 of 30 as before; val 92.95 / 87.58% -> 89.12 /
+# 86.34% (500004 91.4 / 94.4 -> 77.0 / 85.2: its first error, activation 10, is caught at 0.645, but
+# the frontal look that follows names the same wrong picture and the path changes from there).  With
+# SAME_KEYS on too: eval 94.96 / 94.41%, val 91.06 / 83.23%.  Off: see the README ("Tried in session 31").
 KEYS_CHECK = False
 KEYS_KNOWN_COS = 0.65
 # A ch or cc whose cf then found nothing (lost, a dead end) is not recorded: its corridor start would
@@ -1031,7 +1034,7 @@ class Explorer:
         if cos >= KEYS_KNOWN_COS:
             return False
         self.on_event(ExploreEvent("keys disagree", self.activations, place=name,
-                                   detail=f"its keys' cosine to {name}'s is {cos:.2f}"))
+                                   detail=f"its keys' cosine to {name}'s is {cos:.3f}"))
         return True
 
     def _same_keys(self, keys: np.ndarray, s: Sighting) -> str | None:
