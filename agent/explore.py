@@ -381,7 +381,10 @@ KEYS_SAME_COS = 0.8
 # 93.04 / 93.56% -> 93.26 / 94.98%, missions 25 of 30 as before; val 92.95 / 87.58% -> 89.12 /
 # 86.34% (500004 91.4 / 94.4 -> 77.0 / 85.2: its first error, activation 10, is caught at 0.645, but
 # the frontal look that follows names the same wrong picture and the path changes from there).  With
-# SAME_KEYS on too: eval 94.96 / 94.41%, val 91.06 / 83.23%.  Off: see the README ("Tried in session 31").
+# SAME_KEYS on too: eval 94.96 / 94.41%, val 91.06 / 83.23%.  Not letting the frontal look name the
+# picture the keys rejected (a variant run from a copy, not kept): eval 93.03 / 95.08%, val 87.43 /
+# 89.44% (500002 88.9 / 74.1 -> 94.6 / 98.2, 500004 -> 70.4 / 79.6).  Off: see the README ("Tried in
+# session 31").
 KEYS_CHECK = False
 KEYS_KNOWN_COS = 0.65
 # A ch or cc whose cf then found nothing (lost, a dead end) is not recorded: its corridor start would
