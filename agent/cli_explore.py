@@ -162,8 +162,12 @@ def explore_building(seed: int, offices: int = DEFAULT_OFFICES, start: str = "O1
                           "right": sum(table.get(name) is not None and seen_again.get(str(i)) == table[name]
                                        for i, (name, _, _) in enumerate(same))}
     if res.uncompleted is not None:
-        before = score_graph(res.uncompleted, truth, table) if res.completed else score
+        before = score_graph(res.uncompleted, truth, table) if res.completed or res.pictures_merged else score
         score["before_completion"] = {k: before[k] for k in ("precision", "recall", "edges")}
+    score["pictures_merged"] = [[keep, drop, round(cos, 3)] for keep, drop, cos in res.pictures_merged]
+    if res.unmerged is not None:
+        before = score_graph(res.unmerged, truth, table) if res.pictures_merged else score
+        score["before_picture_merge"] = {k: before[k] for k in ("precision", "recall", "edges")}
     score["_objects"] = {"graph": res.graph, "memory": res.memory, "plan": plan, "truth": truth,
                          "trajectory": [p[:2] for p in body.poses],
                          "marks": [(*body.poses[i][:2], str(n), ok) for i, n, ok in ends]}
@@ -212,6 +216,8 @@ def _print_event(e) -> None:
         print(f"  {e.index:4d} skipped door: cf {u} -> {v} (not -> {e.place}; {e.detail})", flush=True)
     elif e.kind == "misnamed hall":
         print(f"  {e.index:4d} new hall mouth {e.place}: its picture was taken for another's ({e.detail})", flush=True)
+    elif e.kind == "picture merged":
+        print(f"  {e.index:4d} merged {e.place} into {e.detail}", flush=True)
     elif e.kind == "completed":
         print(f"  {e.index:4d} from the corridor's order: {e.detail}", flush=True)
     elif e.kind in ("split", "reordered"):

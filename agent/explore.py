@@ -69,6 +69,9 @@ How it recognises places (all from images):
   :mod:`agent.corridor_order`): the other direction re-routes a cf that skipped doors and supplies a
   cf this direction never followed; an io never tried where one known office's picture passed is
   added (INFER_UNTRIED_IO).  Such edges are marked ``inferred``.
+* a picture written under two names (missed as it passed, written anew) is made one place again
+  in the finished graph and memory, by the agreement of the two names' keys (PICTURE_MERGE,
+  :mod:`agent.picture_merge`).
 
 Names: offices ``office-L3`` (by the picture beside their door), door points ``door-L3-left``
 (the door of ``office-L3`` on the robot's left), hall mouths and junction arrivals by their picture
@@ -99,6 +102,7 @@ from agent.guided import GraphRecorder
 from agent.observation import Body, Observation
 from agent.perception import LandmarkMemory, PlaceDetector
 from agent.perception_models import FOV_DEG, PICTURE_PROB
+from agent.picture_merge import merge_pictures, twice_written
 
 START = "start"                     # the key of the start office until its picture is known
 OBJ_MIN = PICTURE_PROB              # sigmoid(objectness) of a region that shows a picture
@@ -328,6 +332,11 @@ BACK_AFTER_OO_M = 1.5
 # every edge added is marked ``inferred``.
 CORRIDOR_ORDER = True
 INFER_UNTRIED_IO = True
+# Last, a picture written under two names (lmpd missed it passing, so it was written anew) is made
+# one place again: offices, hall mouths and door points of the two names merge, and the memory keeps
+# one name (agent.picture_merge, by the cosine of the two names' keys, which are taken facing the
+# picture both times).  It runs on the finished graph, so the path is the same either way.
+PICTURE_MERGE = True
 # A facing picture (one view at the frame's other edge, then the look) that nothing names, at a door
 # point whose passing picture is known and that holds one picture on that side already, is that
 # picture: written anew it names the same office (two names on one side of a point are merged).  In
@@ -588,7 +597,9 @@ class ExploreEvent:
     cf is tried again), "compass" (``place``: a known picture that a sighting passed heading otherwise
     than it did before, COMPASS), "same keys" (``place``: the written picture a picture about to be
     written anew was found to be by its keys, SAME_KEYS; ``frames`` as for "wrote"), "keys disagree"
-    (``place``: a picture the votes named that the sighting's keys do not match, KEYS_CHECK)."""
+    (``place``: a picture the votes named that the sighting's keys do not match, KEYS_CHECK), "picture
+    merged" (``place``: a name dropped at the end as another's picture written again, PICTURE_MERGE;
+    ``detail``: the name kept and the keys' cosine)."""
     kind: str
     index: int
     behavior: str = ""
@@ -618,6 +629,8 @@ class ExploreResult:
     skipped: list[tuple[str, str]] = field(default_factory=list)  # cf made to end at a skipped door (SKIPPED_DOOR)
     completed: list[str] = field(default_factory=list)   # what the corridor order changed (CORRIDOR_ORDER)
     uncompleted: nx.DiGraph | None = None                # the graph before that (benchmarks score both)
+    pictures_merged: list[tuple[str, str, float]] = field(default_factory=list)  # (kept, dropped, cosine)
+    unmerged: nx.DiGraph | None = None                   # the graph before PICTURE_MERGE
 
 
 class Gyro:
@@ -1757,10 +1770,15 @@ class Explorer:
         failed = sorted(f"{n} {b}" for n, b in self.impossible if n not in cut)
         uncompleted = self.rec.graph.copy()
         completed = self._complete(todo) if CORRIDOR_ORDER else []
-        return ExploreResult(self.rec.graph, self.memory, self.activations, self.steps, untried, failed,
+        unmerged, twice = self.rec.graph, twice_written(self.rec.graph, self.memory) if PICTURE_MERGE else []
+        graph = merge_pictures(unmerged, self.memory, twice) if twice else unmerged
+        for keep, drop, cos in twice:
+            self.on_event(ExploreEvent("picture merged", self.activations, place=drop,
+                                       detail=f"{keep}: one picture written twice (keys' cosine {cos:.3f})"))
+        return ExploreResult(graph, self.memory, self.activations, self.steps, untried, failed,
                              list(self.rec.conflicts), stopped, cut, uncut, list(self.merged), list(self.split),
                              [(self.rec.resolve(u), self.rec.resolve(v)) for u, v, _ in self.inserted],
-                             completed, uncompleted)
+                             completed, uncompleted, twice, unmerged)
 
     def _complete(self, untried: list[tuple[str, str]]) -> list[str]:
         """The finished graph completed from each corridor's one order of doors (see CORRIDOR_ORDER);

@@ -236,6 +236,20 @@ class LandmarkMemory:
         self._keys = keys if self._keys.size == 0 else np.concatenate([self._keys, keys])
         self._slot_place = np.concatenate([self._slot_place, np.full(len(keys), pid, np.int64)])
 
+    def merge(self, keep: str, drop: str) -> None:
+        """Make ``drop``'s slots ``keep``'s and forget the name ``drop`` (one picture written twice)."""
+        for place in (keep, drop):
+            if place not in self.places:
+                raise BehavenavError(f"merge: {place!r} is not in this memory (it has {len(self.places)} places)")
+        if keep == drop:
+            return
+        k, d = self.places.index(keep), self.places.index(drop)
+        slots = self._slot_place.copy()
+        slots[slots == d] = k
+        slots[slots > d] -= 1
+        self._slot_place = slots
+        self.places.pop(d)
+
     def scores_batch(self, images) -> np.ndarray:
         """(N, places) alpha scores of the paper's equation for N images."""
         import torch

@@ -13,7 +13,9 @@ and true, by how far apart their doors' pictures hang (:func:`cf_by_picture_gap`
 ``before_cut`` scores the same explorations before door points without an office were cut out of
 the graphs (``agent.explore.CUT_DOORLESS``; the robot's path does not depend on it), and its
 ``before_completion`` before the graphs were completed from each corridor's order of doors
-(``agent.corridor_order``, after the cut; the path does not depend on it either).  Its ``same_keys``
+(``agent.corridor_order``, after the cut; the path does not depend on it either), and its
+``before_picture_merge`` before pictures written twice were merged (``agent.picture_merge``, last;
+with how many were merged and how many of those truly showed one picture).  Its ``same_keys``
 counts the pictures not written anew because their keys agreed with a written picture's
 (``agent.explore.SAME_KEYS``) and how many of them really showed that picture.
 One core (torch threads 1); this takes minutes per building.
@@ -151,6 +153,10 @@ def main(argv=None) -> int:
                    per_behavior=s["per_behavior"], cut=s.get("cut", []), before_cut=s.get("before_cut"),
                    completed=s.get("completed", []), before_completion=s.get("before_completion"),
                    same_keys=s.get("same_keys", {"pictures": 0, "right": 0}),
+                   pictures_merged=s.get("pictures_merged", []), before_picture_merge=s.get("before_picture_merge"),
+                   pictures_merged_right=sum(s["landmark_places"].get(a) is not None
+                                             and s["landmark_places"].get(a) == s["landmark_places"].get(b)
+                                             for a, b, _ in s.get("pictures_merged", [])),
                    merged=len(s.get("merged", [])), split=len(s.get("split", [])), split_right=true_cf_pairs(s, "split"),
                    skipped=len(s.get("skipped", [])), skipped_right=true_cf_pairs(s, "skipped"),
                    cf_by_picture_gap=cf_by_picture_gap(s["_objects"]["plan"], s["_objects"]["truth"],
@@ -198,6 +204,11 @@ def main(argv=None) -> int:
         precision, recall = _pooled([r["before_completion"] for r in rows])
         summary["before_completion"] = {"precision": precision, "recall": recall,
                                         "changes": sum(len(r["completed"]) for r in rows)}
+    if all(r["before_picture_merge"] for r in rows):   # ... and before agent.picture_merge
+        precision, recall = _pooled([r["before_picture_merge"] for r in rows])
+        summary["before_picture_merge"] = {"precision": precision, "recall": recall,
+                                           "pictures_merged": sum(len(r["pictures_merged"]) for r in rows),
+                                           "merged_right": sum(r["pictures_merged_right"] for r in rows)}
     if args.missions:
         summary["missions_learned"] = sum(r["missions"]["learned"] for r in rows)
         summary["missions_truth"] = sum(r["missions"]["truth"] for r in rows)

@@ -791,6 +791,32 @@ def test_a_door_whose_picture_was_written_twice_is_merged_into_one_office():
     assert g.edges[x, "office-L6"]["behavior"] == "iol" and not g.has_edge(x, x)
 
 
+def test_a_picture_written_under_two_names_is_one_place_in_the_finished_graph(monkeypatch):
+    """At the end, two names whose keys agree (one picture missed as it passed and written anew) are
+    merged in the result's graph and memory; the graph before that is kept, and an event says so."""
+    events = []
+    ex = Explorer(_NoBody(), on_event=events.append)
+    rec = ex.rec
+    a, b, c = rec.door({"L1": "left"}), rec.door({"L2": "left"}), rec.door({"L3": "left"})
+    rec.add(a, "iol", ex._office("L1"))
+    rec.add(a, "cf", b)
+    rec.add(b, "iol", ex._office("L2"))
+    rec.add(b, "cf", c)
+    rec.add(c, "iol", ex._office("L3"))
+    unit = np.eye(4, dtype=np.float32)
+    ex.memory.add_keys("L1", unit[[0, 0]])
+    ex.memory.add_keys("L2", unit[[1]])
+    ex.memory.add_keys("L3", (unit[0] + 0.1 * unit[2])[None] / np.linalg.norm(unit[0] + 0.1 * unit[2]))
+    monkeypatch.setattr(ex, "_next", lambda here, arrived_by: None)
+    monkeypatch.setattr(ex, "_todo", lambda: [])
+    res = ex.run()
+    assert [(k, d) for k, d, _ in res.pictures_merged] == [("L1", "L3")]
+    assert "office-L3" not in res.graph and "office-L3" in res.unmerged
+    assert res.graph.edges[b, a]["behavior"] == "cf" and res.graph.edges[a, "office-L1"]["behavior"] == "iol"
+    assert res.memory.places == ["L1", "L2"] and res.memory.slots == 4
+    assert [e.place for e in events if e.kind == "picture merged"] == ["L3"]
+
+
 def test_oio_is_tried_only_between_doors_that_odometry_puts_face_to_face(monkeypatch):
     """A point holds L1's door on the left and L2's on the right.  Both doors measured from it and
     0.1 m apart: each office offers oio; one that ends in an office having crossed the corridor

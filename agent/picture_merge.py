@@ -1,0 +1,118 @@
+"""Pictures written twice: one landmark that exploration wrote into the memory under two names.
+
+A picture that lmpd does not recognise as it passes is written anew (``agent.explore``), and where
+that happens to a known picture the graph gets a copy of its places: a second office, second door
+points, and cf edges between a door point and its own copy (the ground truth has no such loop).  The
+views a picture is *written* from are taken facing it, so two writings of one picture agree far more
+than those of two pictures do: on the memories that exploration wrote on the 20 eval buildings
+(session 29's code), the mean cosine between their keys was 0.8 or more for 56 of the 70 pairs of
+names written for one place and for 1 of the 1586 pairs of different places.
+
+:func:`twice_written` finds such pairs in a finished exploration and :func:`merge_pictures` makes each
+one place again: offices and hall mouths of the two names become one node, door points that serve
+the two names on one side become one, and the memory keeps one name with the slots of both.  It runs
+on the finished graph, so the robot's path never depends on it.  A picture that shares a door point
+with another picture (facing doors, doors close together) is left alone: a name misread there has
+already joined two real doors, and merging it would join their corridors too (eval 1000016: O1's
+second name hung on O2's door point).
+"""
+from __future__ import annotations
+
+import networkx as nx
+
+from agent.perception import LandmarkMemory
+
+#: mean key cosine from which two written names are one picture (see the module docstring)
+MIN_COS = 0.8
+
+
+def picture_kinds(graph: nx.DiGraph) -> dict[str, str]:
+    """Picture name -> the kind of place it marks in ``graph`` ("office" or "hall")."""
+    kinds = {}
+    for _, a in graph.nodes(data=True):
+        if a.get("landmark") is not None and a.get("kind") in ("office", "hall"):
+            kinds.setdefault(a["landmark"], a["kind"])
+        for picture in a.get("doors") or {}:
+            kinds.setdefault(picture, "office")
+    return kinds
+
+
+def twice_written(graph: nx.DiGraph, memory: LandmarkMemory, min_cos: float = MIN_COS) -> list[tuple[str, str, float]]:
+    """``(kept, dropped, cosine)`` for each picture written again under another name, best pairs
+    first; the name written first is kept, and chains (three names of one picture) merge into it."""
+    kinds = picture_kinds(graph)
+    shared = {p for _, a in graph.nodes(data=True) if len(a.get("doors") or {}) > 1 for p in a["doors"]}
+    names = [p for p in memory.places if p in kinds and p not in shared]
+    keys = {p: memory.keys_of(p) for p in names}
+    pairs = sorted(((float((keys[a] @ keys[b].T).mean()), a, b)
+                    for i, a in enumerate(names) for b in names[i + 1:] if kinds[a] == kinds[b]), reverse=True)
+    root: dict[str, str] = {}
+
+    def find(p: str) -> str:
+        while root.get(p, p) != p:
+            p = root[p]
+        return p
+
+    out = []
+    for cos, a, b in pairs:
+        if cos < min_cos:
+            break
+        ra, rb = find(a), find(b)
+        if ra != rb:
+            keep, drop = sorted((ra, rb), key=memory.places.index)
+            root[drop] = keep
+            out.append((keep, drop, cos))
+    return out
+
+
+def merge_pictures(graph: nx.DiGraph, memory: LandmarkMemory, pairs: list[tuple[str, str, float]]) -> nx.DiGraph:
+    """The graph with each pair's two names made one place (a new graph); ``memory`` is merged in place.
+
+    Edges are the union of both copies' (a node may so get two successors for one behavior where the
+    copies disagreed: both were recorded, and which is right is not known here); an edge between a
+    place and its own copy is dropped."""
+    rename: dict[str, str] = {}
+    for keep, drop, _ in pairs:
+        rename[drop] = keep
+    name = {p: _root(rename, p) for p in rename}
+    node_of: dict[str, str] = {}
+    by_landmark = {(a.get("landmark"), a.get("kind")): n for n, a in graph.nodes(data=True)
+                   if a.get("landmark") is not None and a.get("landmark") not in name}
+    holder: dict[tuple[str, str], str] = {}
+    for n, a in graph.nodes(data=True):
+        if a.get("landmark") in name:
+            node_of[n] = by_landmark.get((name[a["landmark"]], a.get("kind")), n)
+        for picture, side in (a.get("doors") or {}).items():
+            if picture not in name:
+                holder.setdefault((picture, side), n)
+    for n, a in graph.nodes(data=True):
+        for picture, side in (a.get("doors") or {}).items():
+            if picture in name:
+                node_of[n] = holder.setdefault((name[picture], side), node_of.get(n, n))
+    out = nx.DiGraph()
+    for n, a in graph.nodes(data=True):
+        m = node_of.get(n, n)
+        if m not in out:
+            out.add_node(m, **{k: (dict(v) if isinstance(v, dict) else v) for k, v in graph.nodes[m].items()})
+            if out.nodes[m].get("landmark") in name:
+                out.nodes[m]["landmark"] = name[out.nodes[m]["landmark"]]
+        if a.get("doors"):
+            doors = out.nodes[m].setdefault("doors", {})
+            for picture, side in a["doors"].items():
+                doors[name.get(picture, picture)] = side
+            for picture in [p for p in doors if p in name]:
+                del doors[picture]
+    kept_first = sorted(graph.edges(data=True), key=lambda e: (e[0] in node_of) + (e[1] in node_of))
+    for u, v, d in kept_first:
+        mu, mv = node_of.get(u, u), node_of.get(v, v)
+        if mu != mv and not out.has_edge(mu, mv):
+            out.add_edge(mu, mv, **d)
+    for keep, drop, _ in pairs:
+        memory.merge(name.get(keep, keep), drop)
+    return out
+
+
+def _root(rename: dict[str, str], p: str) -> str:
+    while p in rename:
+        p = rename[p]
+    return p

@@ -1,0 +1,78 @@
+"""Pictures written twice are merged into one place in the finished graph and memory."""
+from __future__ import annotations
+
+import networkx as nx
+import numpy as np
+import pytest
+
+from agent.errors import BehavenavError
+from agent.perception import LandmarkMemory
+from agent.picture_merge import merge_pictures, twice_written
+
+
+def _unit(v) -> np.ndarray:
+    v = np.asarray(v, np.float32)
+    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+def _memory() -> LandmarkMemory:
+    """L1 (O1's picture), L2 (another office's), L3 (O1's picture written again), L4 and L5 (facing
+    doors' pictures on one door point; L5 looks like L1)."""
+    mem = LandmarkMemory(detector=object())          # keys only: no network needed
+    mem.add_keys("L1", _unit([[1, 0.1, 0, 0], [1, -0.1, 0, 0]]))
+    mem.add_keys("L2", _unit([[0, 1, 0, 0]]))
+    mem.add_keys("L3", _unit([[1, 0, 0.1, 0]]))
+    mem.add_keys("L4", _unit([[0, 0, 0, 1]]))
+    mem.add_keys("L5", _unit([[1, 0, 0, 0.2]]))
+    return mem
+
+
+def _graph() -> nx.DiGraph:
+    g = nx.DiGraph()
+    for p in ("L1", "L2", "L3", "L4"):
+        g.add_node(f"office-{p}", kind="office", landmark=p)
+    g.add_node("door-L1-right", kind="point", doors={"L1": "right"})
+    g.add_node("door-L1-left", kind="point", doors={"L1": "left"})
+    g.add_node("door-L2-right", kind="point", doors={"L2": "right"})
+    g.add_node("door-L3-left", kind="point", doors={"L3": "left"})
+    g.add_node("door-L4-left", kind="point", doors={"L4": "left", "L5": "right"})
+    g.add_node("L6", kind="hall", landmark="L6", exits="chl chr")
+    for u, b, v in [("office-L1", "oor", "door-L1-right"), ("office-L1", "ool", "door-L1-left"),
+                    ("door-L1-right", "cf", "door-L2-right"), ("door-L2-right", "cf", "L6"),
+                    ("door-L1-left", "cf", "door-L3-left"),      # the copy: a cf from a door to itself
+                    ("door-L3-left", "iol", "office-L3"), ("door-L3-left", "cf", "door-L4-left"),
+                    ("door-L4-left", "iol", "office-L4")]:
+        g.add_edge(u, v, behavior=b)
+    return g
+
+
+def test_a_picture_written_twice_becomes_one_place_and_its_loop_goes():
+    g, mem = _graph(), _memory()
+    g.nodes["L6"]["landmark"] = "L6"
+    mem.add_keys("L6", _unit([[1, 0, 0.05, 0]]))     # like L1's, but a hall's picture: never merged with it
+    pairs = twice_written(g, mem)
+    assert [(k, d) for k, d, _ in pairs] == [("L1", "L3")] and pairs[0][2] > 0.95
+    slots = mem.keys_of("L1").shape[0] + mem.keys_of("L3").shape[0]
+    out = merge_pictures(g, mem, pairs)
+    assert "office-L3" not in out and "door-L3-left" not in out
+    edges = {(u, b, v) for u, v, b in out.edges(data="behavior")}
+    assert ("door-L1-left", "cf", "door-L1-left") not in edges
+    assert {("door-L1-left", "iol", "office-L1"), ("door-L1-left", "cf", "door-L4-left"),
+            ("office-L1", "ool", "door-L1-left"), ("door-L4-left", "iol", "office-L4")} <= edges
+    assert out.nodes["door-L1-left"]["doors"] == {"L1": "left"}
+    assert out.nodes["door-L4-left"]["doors"] == {"L4": "left", "L5": "right"}   # a shared point: untouched
+    assert mem.places == ["L1", "L2", "L4", "L5", "L6"] and mem.keys_of("L1").shape[0] == slots
+    assert g.has_node("office-L3")                   # the input graph is left as it was
+
+
+def test_nothing_merges_below_the_cosine_or_across_shared_door_points():
+    g, mem = _graph(), _memory()
+    assert twice_written(g, mem, min_cos=0.999) == []
+    g.nodes["door-L3-left"]["doors"]["L2"] = "right"     # L3 now shares its point with another picture
+    assert twice_written(g, mem) == []
+
+
+def test_memory_merge_names_an_unknown_place():
+    mem = _memory()
+    with pytest.raises(BehavenavError, match="'L9' is not in this memory"):
+        mem.merge("L1", "L9")
