@@ -1042,18 +1042,13 @@ class Explorer:
         return self.memory.detector.keys(np.stack([v[0] for v in views]),
                                          boxes=np.array([region_box(v[1], rows, cols) for v in views]))
 
-    def _keys_cosine(self, keys: np.ndarray, place: str) -> float:
-        """How far ``keys`` agree with written picture ``place``'s: the mean cosine over all pairs of
-        them and its slots (keys are unit vectors, LandmarkNet.keys)."""
-        return float((keys @ self.memory.keys_of(place).T).mean())
-
     def _keys_disagree(self, name: str, views: list[tuple[np.ndarray, int]]) -> bool:
         """Whether the views' own keys are too unlike picture ``name``'s for the votes' name to stand
         (KEYS_CHECK): a vote scores the whole frame, so a facing or neighbouring picture in view can
         win it, while a key is pooled around the tracked picture alone."""
         if not KEYS_CHECK or not views or name not in self.memory.places:
             return False
-        cos = self._keys_cosine(self._view_keys(views), name)
+        cos = self.memory.keys_cosine(self._view_keys(views), name)
         if cos >= KEYS_KNOWN_COS:
             return False
         self.on_event(ExploreEvent("keys disagree", self.activations, place=name,
@@ -1065,7 +1060,7 @@ class Explorer:
         rules it out for sighting ``s``."""
         best, best_cos = None, KEYS_SAME_COS
         for place in self.memory.places:
-            cos = self._keys_cosine(keys, place)
+            cos = self.memory.keys_cosine(keys, place)
             if cos >= best_cos:
                 best, best_cos = place, cos
         return None if best is None or self._ruled_out(best, s) else best

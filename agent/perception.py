@@ -236,6 +236,11 @@ class LandmarkMemory:
         self._keys = keys if self._keys.size == 0 else np.concatenate([self._keys, keys])
         self._slot_place = np.concatenate([self._slot_place, np.full(len(keys), pid, np.int64)])
 
+    def keys_cosine(self, keys: np.ndarray, place: str) -> float:
+        """How far ``keys`` agree with ``place``'s: the mean cosine over all pairs of them and its slots
+        (keys are unit vectors, LandmarkNet.keys), e.g. to tell one picture written twice."""
+        return float((np.asarray(keys, np.float32) @ self.keys_of(place).T).mean())
+
     def merge(self, keep: str, drop: str) -> None:
         """Make ``drop``'s slots ``keep``'s and forget the name ``drop`` (one picture written twice)."""
         for place in (keep, drop):

@@ -43,8 +43,7 @@ def twice_written(graph: nx.DiGraph, memory: LandmarkMemory, min_cos: float = MI
     kinds = picture_kinds(graph)
     shared = {p for _, a in graph.nodes(data=True) if len(a.get("doors") or {}) > 1 for p in a["doors"]}
     names = [p for p in memory.places if p in kinds and p not in shared]
-    keys = {p: memory.keys_of(p) for p in names}
-    pairs = sorted(((float((keys[a] @ keys[b].T).mean()), a, b)
+    pairs = sorted(((memory.keys_cosine(memory.keys_of(a), b), a, b)
                     for i, a in enumerate(names) for b in names[i + 1:] if kinds[a] == kinds[b]), reverse=True)
     root: dict[str, str] = {}
 

@@ -48,7 +48,6 @@ def _graph() -> nx.DiGraph:
 
 def test_a_picture_written_twice_becomes_one_place_and_its_loop_goes():
     g, mem = _graph(), _memory()
-    g.nodes["L6"]["landmark"] = "L6"
     mem.add_keys("L6", _unit([[1, 0, 0.05, 0]]))     # like L1's, but a hall's picture: never merged with it
     pairs = twice_written(g, mem)
     assert [(k, d) for k, d, _ in pairs] == [("L1", "L3")] and pairs[0][2] > 0.95
