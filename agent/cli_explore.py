@@ -109,6 +109,7 @@ def explore_building(seed: int, offices: int = DEFAULT_OFFICES, start: str = "O1
     ``graph``, ``memory``, ``plan``, ``truth``, ``landmark_places`` (not JSON) under ``_objects``."""
     import torch
     from agent.explore import Explorer
+    from agent.graph import cut_off_offices
     from agent.graph_score import score_graph
     from agent.ground_truth import behavioral_graph
     from sim.body import SimBody
@@ -165,6 +166,7 @@ def explore_building(seed: int, offices: int = DEFAULT_OFFICES, start: str = "O1
         before = score_graph(res.uncompleted, truth, table) if res.completed or res.pictures_merged else score
         score["before_completion"] = {k: before[k] for k in ("precision", "recall", "edges")}
     score["pictures_merged"] = [[keep, drop, round(cos, 3)] for keep, drop, cos in res.pictures_merged]
+    score["offices_cut_off"] = cut_off_offices(res.graph)
     if res.unmerged is not None:
         before = score_graph(res.unmerged, truth, table) if res.pictures_merged else score
         score["before_picture_merge"] = {k: before[k] for k in ("precision", "recall", "edges")}
@@ -261,6 +263,8 @@ def run(args: argparse.Namespace) -> int:
               f"({score['same_keys']['right']} truly that picture)")
     if score["untried"]:
         print(f"not reached within the budget: {len(score['untried'])} (place, behavior) pairs")
+    if score["offices_cut_off"]:
+        print(f"learned offices that no plan joins both ways to the most offices: {', '.join(score['offices_cut_off'])}")
     if args.graph_out:
         save_graph(objs["graph"], args.graph_out)
     if args.memory_out:

@@ -183,6 +183,17 @@ def graphs_equal(a: nx.DiGraph, b: nx.DiGraph) -> bool:
     return dict(a.nodes(data=True)) == dict(b.nodes(data=True)) and triplets(a) == triplets(b)
 
 
+def cut_off_offices(graph: nx.DiGraph) -> list[str]:
+    """Offices outside the largest set of offices that plans join both ways (the strongly connected
+    part of the graph holding the most offices): a mission between one of them and an office of that
+    set cannot be planned, whatever the executor does.  A learned graph tells this about itself,
+    without the ground truth."""
+    offices = {n for n, k in graph.nodes(data="kind") if k == "office"}
+    parts = sorted((part & offices for part in nx.strongly_connected_components(graph)), key=sorted)
+    best = max(parts, key=len, default=set())        # ties: the part with the first names
+    return sorted(offices - best)
+
+
 def place_nodes(graph: nx.DiGraph) -> list[str]:
     """Nodes that are named destinations (offices, rooms, halls, ...), not anonymous points."""
     return [n for n, k in graph.nodes(data="kind") if k not in ("point", "junction")]

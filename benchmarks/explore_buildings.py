@@ -154,6 +154,7 @@ def main(argv=None) -> int:
                    completed=s.get("completed", []), before_completion=s.get("before_completion"),
                    same_keys=s.get("same_keys", {"pictures": 0, "right": 0}),
                    pictures_merged=s.get("pictures_merged", []), before_picture_merge=s.get("before_picture_merge"),
+                   offices_cut_off=len(s.get("offices_cut_off", [])),
                    pictures_merged_right=sum(s["landmark_places"].get(a) is not None
                                              and s["landmark_places"].get(a) == s["landmark_places"].get(b)
                                              for a, b, _ in s.get("pictures_merged", [])),
@@ -194,6 +195,7 @@ def main(argv=None) -> int:
     summary["splits_right"] = sum(r["split_right"] for r in rows)       # ... of them a true pair in the true order
     summary["skipped_doors"] = sum(r["skipped"] for r in rows)          # cf made to end at a door it passed unseen
     summary["skipped_right"] = sum(r["skipped_right"] for r in rows)    # ... of them a ground-truth cf edge
+    summary["offices_cut_off"] = sum(r["offices_cut_off"] for r in rows)  # learned offices outside the largest two-way part
     summary["same_keys"] = {k: sum(r["same_keys"][k] for r in rows)    # pictures named by their keys
                             for k in ("pictures", "right")}             # (SAME_KEYS), and truly that one
     if all(r["before_cut"] for r in rows):          # the same exploration without cutting door points out

@@ -11,8 +11,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from agent.errors import BehavenavError
-from agent.graph import (check_graph, format_triplet, from_node_link, graphs_equal, kind_from_id, load_graph,
-                         parse_triplet_text, save_graph, to_triplet_text, triplets)
+from agent.graph import (check_graph, cut_off_offices, format_triplet, from_node_link, from_triplets, graphs_equal,
+                         kind_from_id, load_graph, parse_triplet_text, save_graph, to_triplet_text, triplets)
 from agent.ground_truth import behavioral_graph
 from agent.vocabulary import BEHAVIORS
 from sim.floorplan import generate
@@ -250,3 +250,13 @@ def test_save_graph_to_unwritable_place(tmp_path):
 def test_from_node_link_names_its_source():
     with pytest.raises(BehavenavError, match="mygraph"):
         from_node_link({"nodes": [], "links": [{"source": "A", "target": "B", "behavior": "zz"}]}, source="mygraph")
+
+
+def test_offices_a_plan_cannot_join_to_the_start_are_cut_off():
+    """O3 can be left but not reached, O4 has no edges: neither is in the two-way part of O1 and O2."""
+    g = from_triplets([("O1", "oor", "E1"), ("E1", "ior", "O1"), ("E1", "cf", "E2"), ("E2", "iol", "O2"),
+                       ("O2", "ool", "E2b"), ("E2b", "cf", "E1b"), ("E1b", "iol", "O1"), ("O3", "oor", "E2")])
+    g.add_node("O4", kind="office")
+    assert cut_off_offices(g) == ["O3", "O4"]
+    g.remove_edge("E1", "E2")
+    assert cut_off_offices(g) == ["O2", "O3", "O4"]                  # O1 alone now (ties: the first name)
