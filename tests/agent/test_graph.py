@@ -252,7 +252,7 @@ def test_from_node_link_names_its_source():
         from_node_link({"nodes": [], "links": [{"source": "A", "target": "B", "behavior": "zz"}]}, source="mygraph")
 
 
-def test_offices_a_plan_cannot_join_to_the_start_are_cut_off():
+def test_offices_outside_the_largest_two_way_part_are_cut_off():
     """O3 can be left but not reached, O4 has no edges: neither is in the two-way part of O1 and O2."""
     g = from_triplets([("O1", "oor", "E1"), ("E1", "ior", "O1"), ("E1", "cf", "E2"), ("E2", "iol", "O2"),
                        ("O2", "ool", "E2b"), ("E2b", "cf", "E1b"), ("E1b", "iol", "O1"), ("O3", "oor", "E2")])
