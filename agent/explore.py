@@ -338,6 +338,10 @@ INFER_UNTRIED_IO = True
 # picture both times).  It runs on the finished graph, so the path is the same either way.  Eval (the
 # README's status commands): 93.04 / 93.56% -> 93.37 / 93.56% (17 merges, all of one picture; missions
 # 196 of 240 both ways); val 500000-500005 92.95 / 87.58% -> 93.51 / 87.58% (4 merges, all right).
+# One-off measurements on session 29's pickled eval explorations (scripts not kept): a cf from a door
+# point to its own copy made 17 of the 78 wrong edges; merging names that share a door point too
+# joined corridors (1000016 recall 90.7 -> 77.8%; all 20: 94.27 / 91.10%); the same 240 missions on
+# the unmerged graphs and memories: 196 as well, unplannable 18 -> 16 (1000007, 1000018).
 PICTURE_MERGE = True
 # A facing picture (one view at the frame's other edge, then the look) that nothing names, at a door
 # point whose passing picture is known and that holds one picture on that side already, is that
