@@ -196,6 +196,11 @@ def _print_event(e) -> None:
         print(f"  {e.index:4d} lost inside a hall: {'left it' if e.ok else 'still in it'} by cf", flush=True)
     elif e.kind == "surveyed":
         print(f"  {e.index:4d} hall mouth {e.place}: exits {e.detail}", flush=True)
+    elif e.kind == "hall side":
+        print(f"  {e.index:4d} picture passed on the {e.detail} ({e.place or 'unknown'}), then pd says hall: "
+              "a hall's side wall, on into the hall", flush=True)
+    elif e.kind == "kept apart":
+        print(f"  {e.index:4d} {e.place} holds two offices' names on one side, kept apart ({e.detail})", flush=True)
     elif e.kind == "dropped door":
         print(f"  {e.index:4d} dropped {e.place}: its picture is a hall's (cf from {e.detail} to be tried again)",
               flush=True)

@@ -38,7 +38,9 @@ How it recognises places (all from images):
   makes a door point as an office's does; when every io from one has been tried and none entered an
   office, it is cut out of the finished graph and its cf in and out joined (``_cut_doorless``), and
   as soon as its picture is known as a hall mouth's it is dropped and the cf into it tried again
-  (``_drop_doorless``), which now passes the picture and reaches the mouth.
+  (``_drop_doorless``), which now passes the picture and reaches the mouth.  A picture that leaves
+  the view at the side is checked first: the cf peeks on HALL_PEEK_M, and where pd says hall there
+  the picture was a hall side wall's, and the cf goes on into the hall (HALL_SIDE_CHECK).
 * facing doors seen as two door points (their pictures hang on opposite sides of them, so they pass
   out of view 1.7 m apart): each io measures by odometry how far its door was, and a cf between two
   such points whose doors come out within the graph's 0.75 m makes them one (``_merge_facing``; on one
@@ -102,7 +104,7 @@ from agent.guided import GraphRecorder
 from agent.observation import Body, Observation
 from agent.perception import LandmarkMemory, PlaceDetector
 from agent.perception_models import FOV_DEG, PICTURE_PROB
-from agent.picture_merge import merge_pictures, twice_written
+from agent.picture_merge import MIN_COS, merge_pictures, twice_written
 
 START = "start"                     # the key of the start office until its picture is known
 OBJ_MIN = PICTURE_PROB              # sigmoid(objectness) of a region that shows a picture
@@ -251,6 +253,31 @@ SPLIT_M = 0.9
 # it failed) is dropped and its predecessor's cf tried again, which now ignores the picture at the
 # side (``_drop_doorless``; ``_cut_doorless`` does the same on the finished graph, too late).
 DROP_HALL_DOORS = True
+# A picture on a hall's side wall (the far wall's of another mouth, seen through this one) leaves the
+# view at the side while the robot is still in the corridor, and made a door point that no io could
+# enter, cut out at the end with the one cf out of its corridor (CUT_DOORLESS): on eval 1000012 and
+# 1000018 three offices each had no way out that a plan could use.  Office doors are >= 2.5 m from a
+# hall's edge (offices start MARGIN, 5 m, from a lattice node), so past each picture that leaves at
+# the side the cf peeks HALL_PEEK_M further on: pd saying hall in HALL_PEEK_NEED of the last
+# HALL_PEEK_FRAMES views there makes it go on into the hall and end at its mouth; otherwise the robot
+# undoes the peek's commands in reverse, back to where the door's io begins and facing as before
+# (``Explorer._hall_ahead``; a straight back-up left it turned by what the cf net had steered, and eval
+# 1000010 came out 94.3 / 92.6% instead of 100 / 100% without one hall found this way).  pd alone where
+# the cf stopped was not enough: it said corridor there, 0.3 m before the hall.  Session 33, with
+# SIDE_KEYS, eval (benchmarks/explore_buildings.py, 20 buildings): 1000012 94.2 -> 100% recall, 1000018
+# 94.2 -> 100%; in 6 explorations run with a copy that printed the simulator's place at each of its
+# 8 peeks that found a hall, all 8 stood in a hall.
+HALL_SIDE_CHECK = True
+HALL_PEEK_M = 1.0
+HALL_PEEK_FRAMES, HALL_PEEK_NEED = 3, 2
+# Two picture names on one side of a door point were taken for one office written twice, and their
+# offices merged (``_learn_start_office``).  On the 26 explorations of session 29 (20 eval, 6 val) the
+# 20 such pairs that were one picture had keys' mean cosine 0.85-0.96, the 5 that were two offices
+# 0.11-0.45 (facing doors or doors close together misread): eval 1000005's O8 was merged into O7's
+# second name and no mission could reach it; 1000004 (O3 and O2) and 1000006 (O8 and O7, O4 and O5)
+# had such pairs too.
+# A pair whose keys agree less than MIN_COS (agent.picture_merge's) stays two offices (SIDE_KEYS).
+SIDE_KEYS = True
 # A door passed without its picture being seen: the cf from the door point before it ends at the
 # point after it, and a later cf from the skipped door ends there too (eval 1000005, 1000007, 1000016:
 # a hall mouth followed both a door and the door before it).  The ground truth has one cf predecessor
@@ -599,13 +626,16 @@ class ExploreEvent:
     (``triplet``: two door points found to be one, ``_merge_facing``), "skipped door" (``triplet``: the cf
     that now ends at a door point its run passed unseen, ``place``: where it ended before), "misnamed
     hall" (``place``: a new hall mouth whose picture was taken for a known mouth's of other exits),
-    "dropped door" / "dropped dead end" (``place``: a doorless point dropped, ``detail``: the point whose
-    cf is tried again), "compass" (``place``: a known picture that a sighting passed heading otherwise
-    than it did before, COMPASS), "same keys" (``place``: the written picture a picture about to be
-    written anew was found to be by its keys, SAME_KEYS; ``frames`` as for "wrote"), "keys disagree"
-    (``place``: a picture the votes named that the sighting's keys do not match, KEYS_CHECK), "picture
-    merged" (``place``: a name dropped at the end as another's picture written again, PICTURE_MERGE;
-    ``detail``: the name kept and the keys' cosine)."""
+    "hall side" (``place``: what the votes named a picture passed at the side, ``detail``: its side,
+    when pd said hall just past it, HALL_SIDE_CHECK), "dropped door" / "dropped dead end" (``place``: a
+    doorless point dropped, ``detail``: the point whose cf is tried again), "compass" (``place``: a
+    known picture that a sighting passed heading otherwise than it did before, COMPASS), "same keys"
+    (``place``: the written picture a picture about to be written anew was found to be by its keys,
+    SAME_KEYS; ``frames`` as for "wrote"), "keys disagree" (``place``: a picture the votes named that
+    the sighting's keys do not match, KEYS_CHECK), "kept apart" (``place``: a door point holding two
+    names on one side whose keys say two pictures, SIDE_KEYS; ``detail``: which), "picture merged" (``place``: a name dropped at the
+    end as another's picture written again, PICTURE_MERGE; ``detail``: the name kept and the keys'
+    cosine)."""
     kind: str
     index: int
     behavior: str = ""
@@ -767,6 +797,7 @@ class Explorer:
         self.inserted: list[tuple[str, str, str]] = []  # (far start, skipped door point, end): _skipped_door
         self.not_doors: set[str] = set()     # pictures of dropped dead-end points (_drop_doorless)
         self.headings: dict[tuple[str, str], float] = {}  # (picture, side) -> heading it passed at
+        self.kept_apart: set[tuple[str, str]] = set()   # names on one side of a point, not one picture (SIDE_KEYS)
 
     # ---------------------------------------------------------------- budget
     def _spent(self) -> str | None:
@@ -870,6 +901,13 @@ class Explorer:
                         f.heading = heading
                         found.append(f)
                     self.driven_on = self._cf_on(beh, DOOR_ON_M)
+                    if HALL_SIDE_CHECK and self._hall_ahead(beh):
+                        # a hall side wall's picture: on into the hall
+                        self.on_event(ExploreEvent("hall side", self.activations,
+                                                   place=_majority(seen.votes) or "", detail=seen.side))
+                        types.extend(["hall"] * PD_WINDOW)
+                        metres += self.driven_on
+                        continue
                 return CfEnd("door" if seen.side != "ahead" else "ahead", found, k, metres)
             vx, vy, om = beh.act(obs.gray)
             fb = self.body.act(vx, vy, om)
@@ -881,6 +919,31 @@ class Explorer:
             if still >= NO_PROGRESS_STEPS:
                 return CfEnd("dead end", [], k, metres)
         return CfEnd("timeout", [], CF_LIMIT, metres)
+
+    def _hall_ahead(self, beh) -> bool:
+        """Whether a hall begins within HALL_PEEK_M: the cf goes on that far and pd says hall in
+        HALL_PEEK_NEED of the last HALL_PEEK_FRAMES views (see HALL_SIDE_CHECK).  If not, the same
+        commands run backwards in reverse order bring the robot back to where the door's io begins,
+        facing as it did (a straight back-up left it turned by what the cf had steered)."""
+        done, types, commands = 0.0, deque(maxlen=HALL_PEEK_FRAMES), []
+        while done < HALL_PEEK_M:
+            obs = self.body.observe()
+            types.append(self.pd.predict(obs.gray))
+            vx, vy, om = beh.act(obs.gray)
+            fb = self.body.act(vx, vy, om)
+            self.steps += 1
+            commands.append((vx, vy, om))
+            done += math.hypot(vx, vy) * CONTROL_DT
+            if fb.collided:
+                break
+        types.append(self.pd.predict(self.body.observe().gray))
+        if sum(t == "hall" for t in types) >= HALL_PEEK_NEED:
+            self.driven_on += done
+            return True
+        for vx, vy, om in reversed(commands):
+            self.body.act(-vx, -vy, -om)
+            self.steps += 1
+        return False
 
     def _hall_sighting(self, look: Look, tracker: Tracker) -> Sighting:
         """The hall's picture as the most picture-like region of the frame where pd said hall, with
@@ -1374,7 +1437,8 @@ class Explorer:
 
     def _learn_start_office(self) -> None:
         """One door point has one office on each side.  Two picture names on one side of a door point
-        (the start office's and a picture's, or one picture written twice) name one office."""
+        (the start office's and a picture's, or one picture written twice) name one office, unless
+        their keys say two pictures (SIDE_KEYS)."""
         g = self.rec.graph
         for node in list(g.nodes):
             if node not in g:
@@ -1387,6 +1451,8 @@ class Explorer:
                 keys.sort(key=lambda k: (k == START, k))
                 keep = self._office(keys[0])
                 for other in keys[1:]:
+                    if SIDE_KEYS and other != START and not self._one_picture(keys[0], other, node, side):
+                        continue
                     if "office-" + other in g and other == START:
                         self.rec.merge(keep, "office-" + other)
                     elif "office-" + other in g:
@@ -1394,6 +1460,20 @@ class Explorer:
                     if other == START:
                         doors.pop(START)
                         self.rec._doors.pop((START, side), None)
+
+    def _one_picture(self, a: str, b: str, node: str, side: str) -> bool:
+        """Whether names ``a`` and ``b``, both on ``side`` of door point ``node``, are one picture by
+        their keys (SIDE_KEYS); the first time they are not, an event says so."""
+        if a not in self.memory.places or b not in self.memory.places:
+            return True
+        cos = self.memory.keys_cosine(self.memory.keys_of(a), b)
+        if cos >= MIN_COS:
+            return True
+        if (a, b) not in self.kept_apart:
+            self.kept_apart.add((a, b))
+            self.on_event(ExploreEvent("kept apart", self.activations, place=node,
+                                       detail=f"{a} and {b} on the {side}: keys' cosine {cos:.3f}"))
+        return False
 
     # ---------------------------------------------------------------- where to next
     def _options(self, node: str) -> list[str]:

@@ -570,6 +570,42 @@ def test_a_known_hall_picture_passed_at_the_side_is_not_a_door():
         assert end.kind == kind, place
 
 
+def test_a_picture_passed_just_before_a_hall_is_the_halls_side_wall_not_a_door(monkeypatch):
+    """A picture on a hall's side wall leaves the view while the robot is still in the corridor: it
+    made a door point no io could enter, cut out at the end with the one cf out of its corridor.  Past
+    a picture the cf peeks HALL_PEEK_M on: pd saying hall there makes it go on into the hall; pd
+    saying corridor brings the robot back to the door's stop, and the cf ends at that door."""
+    from agent import explore
+    from agent.explore import CONTROL_DT, HALL_PEEK_M, Sighting
+    approach = None                             # metres driven up to the picture's passing
+    for check, ahead, kind in ((False, "hall", "door"), (True, "hall", "hall"), (True, "corridor", "door")):
+        monkeypatch.setattr(explore, "HALL_SIDE_CHECK", check)
+        body = _LogBody()
+        ex = Explorer(body)
+        ex._behavior = lambda name: _Ahead()
+        frames = [_look(c, place="L2") for c in (6, 7, 8, 9)] + [_look(None)] * 2
+        frames += [Look(ahead, None, None, 0.1, 0, [], None, RGB)] * 5
+        it = iter(frames)
+        ex.eyes.look = lambda obs: next(it)
+        ex._cf_on = lambda beh, m: 0.0
+        ex._facing = lambda look, side: []
+        ex.pd.predict = lambda gray, ahead=ahead: ahead
+        ex._far_picture = lambda tracker: Sighting("hall", [(RGB, 35)], Counter({"L5": 3}), [0], [2])
+        events = []
+        ex.on_event = events.append
+        end = ex._open_cf()
+        assert end.kind == kind
+        forward = sum(vx * CONTROL_DT for vx, _, om in body.commands if om == 0.0)
+        if not check:
+            approach = forward
+        if kind == "hall":
+            assert end.sightings[0].side == "hall" and [e.kind for e in events] == ["hall side"]
+            assert forward >= approach + HALL_PEEK_M - 0.05
+        else:
+            assert end.sightings[0].side == "right" and not events
+            assert forward == pytest.approx(approach, abs=1e-9)
+
+
 def test_a_known_picture_needs_more_than_one_vote():
     """A picture not yet written gets a known name in about a quarter of its views: one vote (a facing
     door in one frame, a hall reached in one) does not name a known picture, nor do fewer votes than
@@ -789,6 +825,30 @@ def test_a_door_whose_picture_was_written_twice_is_merged_into_one_office():
     assert rec.resolve(y) == x and g.nodes[x]["doors"] == {"L6": "left", "L7": "left"}
     assert rec.resolve("office-L7") == "office-L6" and "office-L7" not in g
     assert g.edges[x, "office-L6"]["behavior"] == "iol" and not g.has_edge(x, x)
+
+
+def test_two_names_on_one_side_are_one_office_only_if_their_keys_agree():
+    """Two names on one side of a door point were taken for one picture written twice and their
+    offices merged; facing doors misread put two offices' pictures there, and one office was lost
+    to every mission.  Keys that agree less than MIN_COS keep them two offices, and an event says so."""
+    from agent.perception import LandmarkMemory
+    for other, merged in (([[0.0, 1.0, 0.0]], False), ([[1.0, 0.1, 0.0]], True)):
+        mem = LandmarkMemory(detector=object())
+        mem.add_keys("L6", np.array([[1.0, 0.0, 0.0]], np.float32))
+        mem.add_keys("L7", np.array(other, np.float32) / np.linalg.norm(other))
+        ex = Explorer(_NoBody())
+        ex.memory = mem                                   # keys only: no network needed
+        events = []
+        ex.on_event = events.append
+        rec = ex.rec
+        x = rec.door({"L6": "left"})
+        rec.add(x, "iol", ex._office("L6"))
+        rec.add(ex._office("L7"), "ool", x)
+        rec.graph.nodes[x]["doors"]["L7"] = "left"         # as a misread facing picture puts it there
+        ex._learn_start_office()
+        assert (rec.resolve("office-L7") == "office-L6") is merged
+        assert ("office-L7" in rec.graph) is not merged
+        assert [e.kind for e in events] == ([] if merged else ["kept apart"])
 
 
 def test_a_picture_written_under_two_names_is_one_place_in_the_finished_graph(monkeypatch):
