@@ -262,11 +262,12 @@ DROP_HALL_DOORS = True
 # HALL_PEEK_FRAMES views there makes it go on into the hall and end at its mouth; otherwise the robot
 # undoes the peek's commands in reverse, back to where the door's io begins and facing as before
 # (``Explorer._hall_ahead``; a straight back-up left it turned by what the cf net had steered, and eval
-# 1000010 came out 94.3 / 92.6% instead of 100 / 100% without one hall found this way).  pd alone where
-# the cf stopped was not enough: it said corridor there, 0.3 m before the hall.  Session 33, with
+# 1000010's exploration parted from the one without peeks before any peek found a hall).  pd alone
+# where the cf stopped was not enough: it said corridor there, 0.3 m before the hall.  Session 33, with
 # SIDE_KEYS, eval (benchmarks/explore_buildings.py, 20 buildings): 1000012 94.2 -> 100% recall, 1000018
-# 94.2 -> 100%; in 6 explorations run with a copy that printed the simulator's place at each of its
-# 8 peeks that found a hall, all 8 stood in a hall.
+# 94.2 -> 100%; in 6 explorations run with a copy that printed the simulator's place at each peek
+# that found a hall, 6 of 7 stood in one; the seventh (1000002, relocalising) stood at O3's door 3 m
+# before the hall, pd seeing into it, and that door was passed.
 HALL_SIDE_CHECK = True
 HALL_PEEK_M = 1.0
 HALL_PEEK_FRAMES, HALL_PEEK_NEED = 3, 2
