@@ -276,8 +276,8 @@ HALL_PEEK_FRAMES, HALL_PEEK_NEED = 3, 2
 # 20 such pairs that were one picture had keys' mean cosine 0.85-0.96, the 5 that were two offices
 # 0.11-0.45 (facing doors or doors close together misread): eval 1000005's O8 was merged into O7's
 # second name and no mission could reach it; 1000004 (O3 and O2) and 1000006 (O8 and O7, O4 and O5)
-# had such pairs too.
-# A pair whose keys agree less than MIN_COS (agent.picture_merge's) stays two offices (SIDE_KEYS).
+# had such pairs too.  A pair whose keys agree less than MIN_COS (agent.picture_merge's) now stays two
+# offices (SIDE_KEYS; eval 1000005 84.2 / 88.9 -> 94.7 / 100% with HALL_SIDE_CHECK).
 SIDE_KEYS = True
 # A door passed without its picture being seen: the cf from the door point before it ends at the
 # point after it, and a later cf from the skipped door ends there too (eval 1000005, 1000007, 1000016:
@@ -634,9 +634,9 @@ class ExploreEvent:
     (``place``: the written picture a picture about to be written anew was found to be by its keys,
     SAME_KEYS; ``frames`` as for "wrote"), "keys disagree" (``place``: a picture the votes named that
     the sighting's keys do not match, KEYS_CHECK), "kept apart" (``place``: a door point holding two
-    names on one side whose keys say two pictures, SIDE_KEYS; ``detail``: which), "picture merged" (``place``: a name dropped at the
-    end as another's picture written again, PICTURE_MERGE; ``detail``: the name kept and the keys'
-    cosine)."""
+    names on one side whose keys say two pictures, SIDE_KEYS; ``detail``: which), "picture merged"
+    (``place``: a name dropped at the end as another's picture written again, PICTURE_MERGE;
+    ``detail``: the name kept and the keys' cosine)."""
     kind: str
     index: int
     behavior: str = ""
@@ -798,7 +798,7 @@ class Explorer:
         self.inserted: list[tuple[str, str, str]] = []  # (far start, skipped door point, end): _skipped_door
         self.not_doors: set[str] = set()     # pictures of dropped dead-end points (_drop_doorless)
         self.headings: dict[tuple[str, str], float] = {}  # (picture, side) -> heading it passed at
-        self.kept_apart: set[tuple[str, str]] = set()   # names on one side of a point, not one picture (SIDE_KEYS)
+        self.kept_apart: set[tuple[str, str]] = set()  # two pictures on one side of a point (SIDE_KEYS)
 
     # ---------------------------------------------------------------- budget
     def _spent(self) -> str | None:
