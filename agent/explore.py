@@ -926,22 +926,13 @@ class Explorer:
         HALL_PEEK_NEED of the last HALL_PEEK_FRAMES views (see HALL_SIDE_CHECK).  If not, the same
         commands run backwards in reverse order bring the robot back to where the door's io begins,
         facing as it did (a straight back-up left it turned by what the cf had steered)."""
-        done, types, commands = 0.0, deque(maxlen=HALL_PEEK_FRAMES), []
-        while done < HALL_PEEK_M:
-            obs = self.body.observe()
-            types.append(self.pd.predict(obs.gray))
-            vx, vy, om = beh.act(obs.gray)
-            fb = self.body.act(vx, vy, om)
-            self.steps += 1
-            commands.append((vx, vy, om))
-            done += math.hypot(vx, vy) * CONTROL_DT
-            if fb.collided:
-                break
-        types.append(self.pd.predict(self.body.observe().gray))
-        if sum(t == "hall" for t in types) >= HALL_PEEK_NEED:
+        log: list = []
+        done = self._cf_on(beh, HALL_PEEK_M, log)
+        views = [gray for gray, _ in log[len(log) - HALL_PEEK_FRAMES + 1:]] + [self.body.observe().gray]
+        if sum(self.pd.predict(gray) == "hall" for gray in views) >= HALL_PEEK_NEED:
             self.driven_on += done
             return True
-        for vx, vy, om in reversed(commands):
+        for _, (vx, vy, om) in reversed(log):
             self.body.act(-vx, -vy, -om)
             self.steps += 1
         return False
@@ -983,16 +974,19 @@ class Explorer:
         self._rotate(-at)
         return s
 
-    def _cf_on(self, beh, metres: float) -> float:
+    def _cf_on(self, beh, metres: float, log: list | None = None) -> float:
         """Go on along the corridor for ``metres`` of own odometry, as the executor does after a door's
         picture passed: it hangs 0.85 m before or past its door, so the door is then 0.15-1.85 m ahead,
         where io starts (without this the door was 0.85 or 2.55 m ahead, and io failed from 2.55).
-        Returns the metres driven (less at a wall)."""
+        Returns the metres driven (less at a wall); ``log`` gets (gray frame, command) of each step."""
         done = 0.0
         while done < metres:
-            vx, vy, om = beh.act(self.body.observe().gray)
+            gray = self.body.observe().gray
+            vx, vy, om = beh.act(gray)
             fb = self.body.act(vx, vy, om)
             self.steps += 1
+            if log is not None:
+                log.append((gray, (vx, vy, om)))
             done += math.hypot(vx, vy) * CONTROL_DT
             if fb.collided:
                 break

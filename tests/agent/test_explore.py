@@ -218,7 +218,7 @@ def test_a_start_picture_passing_far_into_the_cf_is_another_picture(monkeypatch)
     for at_m, ends in ((0.5, False), (MARK_PASS_M + 0.1, True)):
         ex = Explorer(_Moving())
         monkeypatch.setattr(ex, "_behavior", lambda name: _Ahead())           # 0.05 m a step
-        monkeypatch.setattr(ex, "_cf_on", lambda beh, metres: metres)
+        monkeypatch.setattr(ex, "_cf_on", lambda beh, metres, log=None: metres)
         monkeypatch.setattr(ex, "_facing", lambda look, side: [])
         monkeypatch.setattr(ex.eyes, "look", lambda obs: _look(None))
         at = round(at_m / 0.05)
@@ -564,7 +564,7 @@ def test_a_known_hall_picture_passed_at_the_side_is_not_a_door():
         frames += [Look("hall", None, None, 0.1, 0, [], None, RGB)] * 5
         it = iter(frames)
         ex.eyes.look = lambda obs: next(it)
-        ex._cf_on = lambda beh, m: 0.0
+        ex._cf_on = lambda beh, m, log=None: 0.0
         ex._facing = lambda look, side: []
         end = ex._open_cf()
         assert end.kind == kind, place
@@ -576,7 +576,7 @@ def test_a_picture_passed_just_before_a_hall_is_the_halls_side_wall_not_a_door(m
     a picture the cf peeks HALL_PEEK_M on: pd saying hall there makes it go on into the hall; pd
     saying corridor brings the robot back to the door's stop, and the cf ends at that door."""
     from agent import explore
-    from agent.explore import CONTROL_DT, HALL_PEEK_M, Sighting
+    from agent.explore import CONTROL_DT, DOOR_ON_M, HALL_PEEK_M, Sighting
     approach = None                             # metres driven up to the picture's passing
     for check, ahead, kind in ((False, "hall", "door"), (True, "hall", "hall"), (True, "corridor", "door")):
         monkeypatch.setattr(explore, "HALL_SIDE_CHECK", check)
@@ -587,7 +587,8 @@ def test_a_picture_passed_just_before_a_hall_is_the_halls_side_wall_not_a_door(m
         frames += [Look(ahead, None, None, 0.1, 0, [], None, RGB)] * 5
         it = iter(frames)
         ex.eyes.look = lambda obs: next(it)
-        ex._cf_on = lambda beh, m: 0.0
+        cf_on = ex._cf_on                           # the door's DOOR_ON_M skipped; the peek drives
+        ex._cf_on = lambda beh, m, log=None, cf_on=cf_on: 0.0 if m == DOOR_ON_M else cf_on(beh, m, log)
         ex._facing = lambda look, side: []
         ex.pd.predict = lambda gray, ahead=ahead: ahead
         ex._far_picture = lambda tracker: Sighting("hall", [(RGB, 35)], Counter({"L5": 3}), [0], [2])
@@ -700,7 +701,7 @@ def test_a_start_picture_not_found_leaves_the_start_office_unnamed():
     from agent.explore import START, CfEnd
     ex = Explorer(_LogBody())
     ex._behavior = lambda name: _Ahead()
-    ex._cf_on = lambda beh, m: 0.0
+    ex._cf_on = lambda beh, m, log=None: 0.0
     ex._open_cf = lambda ignore=frozenset(): CfEnd("dead end", [], 30)
     ex._execute = lambda here, b, target, kind: True
     assert ex._try(ex._office(START), "oor") is None
