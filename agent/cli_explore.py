@@ -225,6 +225,8 @@ def _print_event(e) -> None:
         print(f"  {e.index:4d} new hall mouth {e.place}: its picture was taken for another's ({e.detail})", flush=True)
     elif e.kind == "picture merged":
         print(f"  {e.index:4d} merged {e.place} into {e.detail}", flush=True)
+    elif e.kind == "dropped office":
+        print(f"  {e.index:4d} dropped {e.place}: no edge joins it to the graph", flush=True)
     elif e.kind == "completed":
         print(f"  {e.index:4d} from the corridor's order: {e.detail}", flush=True)
     elif e.kind in ("split", "reordered"):

@@ -136,14 +136,28 @@ def infer_untried_io(graph: nx.DiGraph, untried: list[tuple[str, str]]) -> list[
     """Add ``p -io-> office`` for each untried (door point, io) whose side holds exactly one office
     that the graph knows (its picture passed there on that side; the robot never got to try it).
     In place; returns the added triplets."""
+    return _infer_io(graph, [(p, b) for p, b in untried if b in ("iol", "ior")])
+
+
+def infer_known_io(graph: nx.DiGraph) -> list[tuple[str, str, str]]:
+    """Add ``p -io-> office`` at every door point whose side holds exactly one office that the graph
+    knows and has no io that way, tried or not: the picture passed there, so its door is there.  An
+    io that failed from that point (or was never run: the plans to get there failed) does not make
+    the door go away, and a mission that gets there by cf tries it again.  In place; returns the
+    added triplets."""
+    return _infer_io(graph, [(p, b) for p in _door_points(graph) for b in ("iol", "ior")])
+
+
+def _infer_io(graph: nx.DiGraph, wanted: list[tuple[str, str]]) -> list[tuple[str, str, str]]:
     added = []
-    for point, behavior in untried:
-        if behavior not in ("iol", "ior") or point not in graph:
+    for point, behavior in wanted:
+        if point not in graph:
             continue
         side = SUBGOAL_OF[behavior]
         keys = [k for k, s in (graph.nodes[point].get("doors") or {}).items() if s == side]
         office = f"office-{keys[0]}" if len(keys) == 1 else None
-        if office in graph and not any(b == behavior for _, _, b in graph.out_edges(point, data="behavior")):
+        if office in graph and not graph.has_edge(point, office) \
+                and not any(b == behavior for _, _, b in graph.out_edges(point, data="behavior")):
             graph.add_edge(point, office, behavior=behavior, inferred=True)
             added.append((point, behavior, office))
     return added

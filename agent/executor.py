@@ -367,6 +367,21 @@ def run_back_to(graph: nx.DiGraph, node: str, office: str | None = None) -> list
     return [(u, "cf", v) for u, v in zip(path, path[1:])]
 
 
+def enter_from(graph: nx.DiGraph, point: str, office: str) -> Triplet | None:
+    """The io from ``point`` into ``office``: the graph's edge, else the one towards the side where
+    ``point`` has the office's picture.  A learned twin may lack the edge although its door is
+    known: in eval 1000009 exploration reached O7's door point from the hall by chr only, the
+    plans to go there and try the io (from a cf, as io needs) failed, and three missions that
+    drove past the door on the other side ended in the hall."""
+    if graph.has_edge(point, office):
+        behavior = graph.edges[point, office]["behavior"]
+        return (point, behavior, office) if FAMILY_OF.get(behavior) == "io" else None
+    doors = graph.nodes[point].get("doors")
+    picture = graph.nodes[office].get("landmark") if office in graph else None
+    side = doors.get(picture) if isinstance(doors, dict) and picture is not None else None
+    return (point, {"left": "iol", "right": "ior"}[side], office) if side in ("left", "right") else None
+
+
 def group_activations(plan: list[Triplet]) -> list[list[Triplet]]:
     """Runs of consecutive ``cf`` triplets are one activation; every other triplet is its own."""
     out: list[list[Triplet]] = []
@@ -492,9 +507,11 @@ class Executor:
             return None
         office = todo[0][0][2]
         run = run_back_to(self.graph, target, office)
-        if run is None or not self.graph.has_edge(run[-1][2], office):
+        if run is None:
             return None
-        enter = (run[-1][2], self.graph.edges[run[-1][2], office]["behavior"], office)
+        enter = enter_from(self.graph, run[-1][2], office)
+        if enter is None:
+            return None
         new = [run, [enter]] + todo[1:]
         self.on_event(ActivationEvent("replan", index, place=run[0][0],
                                       detail=" ".join(format_triplet(t) for g in new for t in g)))

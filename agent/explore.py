@@ -97,7 +97,7 @@ from typing import Callable
 import networkx as nx
 import numpy as np
 
-from agent.corridor_order import OTHER_SIDE, fill_reverse, infer_untried_io, repair_skips
+from agent.corridor_order import OTHER_SIDE, fill_reverse, infer_known_io, infer_untried_io, repair_skips
 from agent.executor import CF_EDGE_AFTER_M, Executor, image_changed
 from agent.ground_truth import MERGE_DISTANCE
 from agent.guided import GraphRecorder
@@ -360,6 +360,10 @@ BACK_AFTER_OO_M = 1.5
 # every edge added is marked ``inferred``.
 CORRIDOR_ORDER = True
 INFER_UNTRIED_IO = True
+# The same for a door point whose io was tried and failed, or never run because the plans to get
+# there failed (eval 1000009: O7's door point was reached only from the hall by chr, and io needs a
+# cf before it): the picture passed on that side, so the door is there (INFER_KNOWN_IO).
+INFER_KNOWN_IO = True
 # Last, a picture written under two names (lmpd missed it passing, so it was written anew) is made
 # one place again: offices, hall mouths and door points of the two names merge, and the memory keeps
 # one name (agent.picture_merge, by the cosine of the two names' keys, which are taken facing the
@@ -371,6 +375,12 @@ INFER_UNTRIED_IO = True
 # joined corridors (1000016 recall 90.7 -> 77.8%; all 20: 94.27 / 91.10%); the same 240 missions on
 # the unmerged graphs and memories: 196 as well, unplannable 18 -> 16 (1000007, 1000018).
 PICTURE_MERGE = True
+# An office node with no edge left at the end (a second name of its picture that nothing entered,
+# kept apart from the office whose io was recorded there, or one a merge emptied) is no place a
+# plan can reach or leave; it is dropped (the memory keeps the picture).  Eval 1000005: O7 had a
+# well-joined office and an edgeless one named L12, so missions to O7 were unplannable
+# (DROP_EDGELESS_OFFICES).
+DROP_EDGELESS_OFFICES = True
 # A facing picture (one view at the frame's other edge, then the look) that nothing names, at a door
 # point whose passing picture is known and that holds one picture on that side already, is that
 # picture: written anew it names the same office (two names on one side of a point are merged).  In
@@ -636,7 +646,8 @@ class ExploreEvent:
     the sighting's keys do not match, KEYS_CHECK), "kept apart" (``place``: a door point holding two
     names on one side whose keys say two pictures, SIDE_KEYS; ``detail``: which), "picture merged"
     (``place``: a name dropped at the end as another's picture written again, PICTURE_MERGE;
-    ``detail``: the name kept and the keys' cosine)."""
+    ``detail``: the name kept and the keys' cosine), "dropped office" (``place``: an office node left
+    without edges, DROP_EDGELESS_OFFICES)."""
     kind: str
     index: int
     behavior: str = ""
@@ -1851,6 +1862,14 @@ class Explorer:
         for keep, drop, cos in twice:
             self.on_event(ExploreEvent("picture merged", self.activations, place=drop,
                                        detail=f"{keep}: one picture written twice (keys' cosine {cos:.3f})"))
+        start = self.rec.resolve(f"office-{START}")          # kept: where the robot began
+        lone = [n for n, a in graph.nodes(data=True)
+                if a.get("kind") == "office" and not graph.degree(n) and n != start]
+        if DROP_EDGELESS_OFFICES and lone:
+            graph = graph.copy()
+            graph.remove_nodes_from(lone)
+            for node in lone:
+                self.on_event(ExploreEvent("dropped office", self.activations, place=node))
         return ExploreResult(graph, self.memory, self.activations, self.steps, untried, failed,
                              list(self.rec.conflicts), stopped, cut, uncut, list(self.merged), list(self.split),
                              [(self.rec.resolve(u), self.rec.resolve(v)) for u, v, _ in self.inserted],
@@ -1865,6 +1884,8 @@ class Explorer:
         out += [f"cf {u} -> {v} inferred from the other direction" for u, v in fill_reverse(g)]
         if INFER_UNTRIED_IO:
             out += [f"{b} {p} -> {o} inferred: never tried" for p, b, o in infer_untried_io(g, untried)]
+        if INFER_KNOWN_IO:
+            out += [f"{b} {p} -> {o} inferred: its picture passed there" for p, b, o in infer_known_io(g)]
         for line in out:
             self.on_event(ExploreEvent("completed", self.activations, detail=line))
         return out

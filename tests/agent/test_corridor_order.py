@@ -1,7 +1,7 @@
 """Completing an explored graph from each corridor's one order of doors (agent.corridor_order)."""
 import networkx as nx
 
-from agent.corridor_order import fill_reverse, infer_untried_io, mirrors, repair_skips
+from agent.corridor_order import fill_reverse, infer_known_io, infer_untried_io, mirrors, repair_skips
 from agent.graph import check_graph
 
 
@@ -76,3 +76,20 @@ def test_an_untried_io_enters_the_office_whose_picture_passed_on_that_side():
     assert added == [("door-A-left", "iol", "office-A")]
     assert g.edges["door-A-left", "office-A"] == {"behavior": "iol", "inferred": True}
     assert infer_untried_io(g, [("door-A-left", "iol")]) == []    # one io per side
+
+
+def test_a_tried_io_is_inferred_too_where_one_known_office_passed_on_that_side():
+    """infer_known_io needs no untried list: every door point side with one known office and no io that
+    way gets one (the io failed there, or the plans to try it did), and nothing else changes."""
+    g = _corridor("ABC", "ABC", [("A", "B"), ("B", "C")], [("C", "B"), ("B", "A")])
+    g.nodes["door-B-left"]["doors"]["Z"] = "right"                # a facing door whose office is unknown
+    g.nodes["door-C-right"]["doors"]["Y"] = "right"               # two offices on one side: which is not known
+    g.add_edge("door-A-left", "office-A", behavior="iol")         # already entered
+    g.add_edge("door-B-right", "office-B", behavior="iol")        # an edge to that office, the other way: kept
+    before = {(u, v): dict(a) for u, v, a in g.edges(data=True)}
+    added = infer_known_io(g)
+    assert sorted(added) == [("door-A-right", "ior", "office-A"), ("door-B-left", "iol", "office-B"),
+                             ("door-C-left", "iol", "office-C")]
+    assert all(g.edges[p, o] == {"behavior": b, "inferred": True} for p, b, o in added)
+    assert all(g.edges[e] == a for e, a in before.items())
+    assert infer_known_io(g) == []

@@ -404,6 +404,37 @@ def test_on_a_learned_graph_the_twin_has_the_same_doors_on_the_other_side():
     assert twin(g, "F") is None and twin(g, "F", "L4") is None
 
 
+def test_driven_past_an_entrance_the_robot_enters_from_the_twin_even_without_its_io_edge():
+    """The twin's io may be missing from a learned graph (never run there): the office is entered
+    towards the side where the twin has its picture.  No side known, or an edge that is no io: no
+    way back."""
+    import types
+
+    import networkx as nx
+
+    from agent.executor import Executor, enter_from
+    g = nx.DiGraph()
+    for n, doors in (("S", {}), ("A", {"L1": "right"}), ("B", {"L1": "left"}), ("T", {})):
+        g.add_node(n, kind="point", doors=doors)
+    g.add_node("office-L1", kind="office", landmark="L1")
+    g.add_edge("S", "A", behavior="cf")
+    g.add_edge("A", "office-L1", behavior="ior")
+    g.add_edge("T", "B", behavior="cf")
+    events = []
+    ex = types.SimpleNamespace(graph=g, on_event=events.append)
+    todo = [[("A", "ior", "office-L1")], [("office-L1", "oor", "A")]]
+    assert Executor._back_to(ex, [("S", "cf", "A")], todo, 3) == [
+        [("T", "cf", "B")], [("B", "iol", "office-L1")], [("office-L1", "oor", "A")]]
+    assert events and events[-1].kind == "replan"
+    g.add_edge("B", "office-L1", behavior="iol")                  # the graph's own edge is used as before
+    assert enter_from(g, "B", "office-L1") == ("B", "iol", "office-L1")
+    g.remove_edge("B", "office-L1")
+    g.nodes["B"]["doors"] = {"L1": "left", "L2": "right"}
+    g.nodes["office-L1"].pop("landmark")                          # which picture is the office's: not known
+    assert enter_from(g, "B", "office-L1") is None
+    assert Executor._back_to(ex, [("S", "cf", "A")], todo, 3) is None
+
+
 def test_a_cf_stuck_at_the_dead_end_or_in_the_hall_past_its_target_drove_past_it():
     """Stuck after some travel, the target's picture never recognised, where the corridor goes on past
     the target to a dead end (or a T junction's wall): overshot.  Not before OVERSHOOT_MIN_M, not once

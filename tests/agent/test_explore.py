@@ -878,6 +878,28 @@ def test_a_picture_written_under_two_names_is_one_place_in_the_finished_graph(mo
     assert [e.place for e in events if e.kind == "picture merged"] == ["L3"]
 
 
+def test_an_office_without_edges_is_dropped_from_the_finished_graph(monkeypatch):
+    """A second name on one side of a door point, kept apart, that nothing entered: its office node
+    has no edge and is dropped at the end with an event; joined offices and the start office stay,
+    and the exploration's own graph keeps it."""
+    events = []
+    ex = Explorer(_NoBody(), on_event=events.append)
+    rec = ex.rec
+    a = rec.door({"L1": "left", "L9": "left"})
+    rec.add(a, "iol", ex._office("L1"))
+    rec.add(ex._office("L1"), "ool", a)
+    ex._office("L9")
+    ex._office("start")                                    # the start office, no edges yet: kept
+    monkeypatch.setattr(ex, "_next", lambda here, arrived_by: None)
+    monkeypatch.setattr(ex, "_todo", lambda: [])
+    res = ex.run()
+    assert "office-L9" not in res.graph and "office-L9" in rec.graph
+    assert "office-L1" in res.graph and "office-start" in res.graph
+    assert [e.place for e in events if e.kind == "dropped office"] == ["office-L9"]
+    monkeypatch.setattr("agent.explore.DROP_EDGELESS_OFFICES", False)
+    assert "office-L9" in Explorer.run(ex).graph
+
+
 def test_oio_is_tried_only_between_doors_that_odometry_puts_face_to_face(monkeypatch):
     """A point holds L1's door on the left and L2's on the right.  Both doors measured from it and
     0.1 m apart: each office offers oio; one that ends in an office having crossed the corridor
