@@ -167,6 +167,7 @@ def explore_building(seed: int, offices: int = DEFAULT_OFFICES, start: str = "O1
         score["before_completion"] = {k: before[k] for k in ("precision", "recall", "edges")}
     score["pictures_merged"] = [[keep, drop, round(cos, 3)] for keep, drop, cos in res.pictures_merged]
     score["offices_cut_off"] = cut_off_offices(res.graph)
+    score["same_picture"] = res.graph.graph.get("same_picture", [])
     if res.unmerged is not None:
         before = score_graph(res.unmerged, truth, table) if res.pictures_merged else score
         score["before_picture_merge"] = {k: before[k] for k in ("precision", "recall", "edges")}
@@ -227,6 +228,9 @@ def _print_event(e) -> None:
         print(f"  {e.index:4d} merged {e.place} into {e.detail}", flush=True)
     elif e.kind == "dropped office":
         print(f"  {e.index:4d} dropped {e.place}: no edge joins it to the graph", flush=True)
+    elif e.kind == "same picture":
+        print(f"  {e.index:4d} {e.place} and {e.detail}: one picture, both names kept (one shares a door point)",
+              flush=True)
     elif e.kind == "completed":
         print(f"  {e.index:4d} from the corridor's order: {e.detail}", flush=True)
     elif e.kind in ("split", "reordered"):

@@ -214,9 +214,15 @@ def image_changed(gray: np.ndarray, prev: np.ndarray | None) -> tuple[bool, np.n
 
 
 def marks(graph: nx.DiGraph, node: str) -> set[str]:
-    """Memory places whose pictures mark graph place ``node`` (entrances: the offices behind their doors)."""
+    """Memory places whose pictures mark graph place ``node`` (entrances: the offices behind their doors),
+    with the names that the graph's ``same_picture`` pairs give the same picture (an explored graph:
+    one picture written under two names that both stayed, :func:`agent.picture_merge.same_pictures`)."""
     a = graph.nodes[node]
-    return set(a.get("doors", [])) if a.get("kind") == "point" else {node}
+    out = set(a.get("doors", [])) if a.get("kind") == "point" else {node}
+    for pair in graph.graph.get("same_picture", ()):
+        if out & set(pair):
+            out |= set(pair)
+    return out
 
 
 def same_stop(graph: nx.DiGraph, triplet: Triplet) -> bool:

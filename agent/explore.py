@@ -104,7 +104,7 @@ from agent.guided import GraphRecorder
 from agent.observation import Body, Observation
 from agent.perception import LandmarkMemory, PlaceDetector
 from agent.perception_models import FOV_DEG, PICTURE_PROB
-from agent.picture_merge import MIN_COS, merge_pictures, twice_written
+from agent.picture_merge import MIN_COS, merge_pictures, same_pictures, twice_written
 
 START = "start"                     # the key of the start office until its picture is known
 OBJ_MIN = PICTURE_PROB              # sigmoid(objectness) of a region that shows a picture
@@ -381,6 +381,12 @@ PICTURE_MERGE = True
 # well-joined office and an edgeless one named L12, so missions to O7 were unplannable
 # (DROP_EDGELESS_OFFICES).
 DROP_EDGELESS_OFFICES = True
+# Names that are one picture by their keys (MIN_COS) but that the merge above leaves alone because one
+# shares a door point with another picture stay two places; the finished graph lists them as
+# ``same_picture`` pairs, and a plan to either accepts a sighting of the other (agent.executor.marks).
+# Eval 1000002: O8 written as L10 and L14 (keys' cosine 0.895), a plan's cf to L10's door point
+# drove on past it to the dead end while lmpd named the picture L14 (SAME_PICTURE).
+SAME_PICTURE = True
 # A facing picture (one view at the frame's other edge, then the look) that nothing names, at a door
 # point whose passing picture is known and that holds one picture on that side already, is that
 # picture: written anew it names the same office (two names on one side of a point are merged).  In
@@ -647,7 +653,8 @@ class ExploreEvent:
     names on one side whose keys say two pictures, SIDE_KEYS; ``detail``: which), "picture merged"
     (``place``: a name dropped at the end as another's picture written again, PICTURE_MERGE;
     ``detail``: the name kept and the keys' cosine), "dropped office" (``place``: an office node left
-    without edges, DROP_EDGELESS_OFFICES)."""
+    without edges, DROP_EDGELESS_OFFICES), "same picture" (``place`` and ``detail``: two names of one
+    picture that both stay, SAME_PICTURE)."""
     kind: str
     index: int
     behavior: str = ""
@@ -1870,6 +1877,13 @@ class Explorer:
             graph.remove_nodes_from(lone)
             for node in lone:
                 self.on_event(ExploreEvent("dropped office", self.activations, place=node))
+        same = same_pictures(graph, self.memory) if SAME_PICTURE else []
+        if same:
+            graph = graph.copy() if graph is unmerged else graph
+            graph.graph["same_picture"] = [[a, b] for a, b, _ in same]
+            for a, b, cos in same:
+                self.on_event(ExploreEvent("same picture", self.activations, place=a,
+                                           detail=f"{b} (keys' cosine {cos:.3f})"))
         return ExploreResult(graph, self.memory, self.activations, self.steps, untried, failed,
                              list(self.rec.conflicts), stopped, cut, uncut, list(self.merged), list(self.split),
                              [(self.rec.resolve(u), self.rec.resolve(v)) for u, v, _ in self.inserted],

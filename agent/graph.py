@@ -124,6 +124,11 @@ def from_node_link(data: dict, *, source: str = "<json>") -> nx.DiGraph:
     if not isinstance(graph, nx.DiGraph) or graph.is_multigraph():
         graph = nx.DiGraph(graph)
     check_graph(graph, source=source)
+    same = graph.graph.get("same_picture")
+    if same is not None and not (isinstance(same, list) and all(
+            isinstance(p, list) and len(p) == 2 and all(isinstance(n, str) for n in p) for p in same)):
+        raise BehavenavError(f"{source}: graph attribute 'same_picture' must be a list of [name, name] pairs "
+                             f"of picture names, got {json.dumps(same)[:80]}")
     for node, attrs in graph.nodes(data=True):
         attrs.setdefault("kind", kind_from_id(str(node)))
     return graph

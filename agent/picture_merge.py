@@ -37,11 +37,33 @@ def picture_kinds(graph: nx.DiGraph) -> dict[str, str]:
     return kinds
 
 
+def shared_pictures(graph: nx.DiGraph) -> set[str]:
+    """Pictures named at a door point together with another picture (facing or close doors)."""
+    return {p for _, a in graph.nodes(data=True) if len(a.get("doors") or {}) > 1 for p in a["doors"]}
+
+
+def same_pictures(graph: nx.DiGraph, memory: LandmarkMemory, min_cos: float = MIN_COS) -> list[tuple[str, str, float]]:
+    """``(a, b, cosine)`` for the pairs of names that are one picture by their keys but that
+    :func:`twice_written` leaves alone, one of them sharing a door point with another picture: both
+    places stay, and a plan to one accepts a sighting of the other (``same_picture`` in the graph's
+    attributes, read by :func:`agent.executor.marks`).  ``a`` is the name written first."""
+    kinds, shared = picture_kinds(graph), shared_pictures(graph)
+    names = [p for p in memory.places if p in kinds]
+    out = []
+    for i, a in enumerate(names):
+        for b in names[i + 1:]:
+            if kinds[a] == kinds[b] and (a in shared or b in shared):
+                cos = memory.keys_cosine(memory.keys_of(a), b)
+                if cos >= min_cos:
+                    out.append((a, b, cos))
+    return out
+
+
 def twice_written(graph: nx.DiGraph, memory: LandmarkMemory, min_cos: float = MIN_COS) -> list[tuple[str, str, float]]:
     """``(kept, dropped, cosine)`` for each picture written again under another name, best pairs
     first; the name written first is kept, and chains (three names of one picture) merge into it."""
     kinds = picture_kinds(graph)
-    shared = {p for _, a in graph.nodes(data=True) if len(a.get("doors") or {}) > 1 for p in a["doors"]}
+    shared = shared_pictures(graph)
     names = [p for p in memory.places if p in kinds and p not in shared]
     pairs = sorted(((memory.keys_cosine(memory.keys_of(a), b), a, b)
                     for i, a in enumerate(names) for b in names[i + 1:] if kinds[a] == kinds[b]), reverse=True)

@@ -167,6 +167,12 @@ def test_entrances_are_marked_by_the_pictures_of_their_doors(small):
     assert marks(graph, ent) == set(graph.nodes[ent]["doors"])
     o = plan.offices[0].id
     assert marks(graph, o) == {o}
+    g = graph.copy()
+    key = sorted(g.nodes[ent]["doors"])[0]
+    g.graph["same_picture"] = [[key, "L99"]]                 # one picture under two names
+    assert marks(g, ent) == set(g.nodes[ent]["doors"]) | {"L99"}
+    other = next(p.id for p in plan.offices if p.id != key)
+    assert marks(g, other) == {other} and "same_picture" not in graph.graph
 
 
 # ------------------------------------------------------------------ cf stop rules on a toy corridor

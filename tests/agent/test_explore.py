@@ -896,6 +896,7 @@ def test_an_office_without_edges_is_dropped_from_the_finished_graph(monkeypatch)
     assert "office-L9" not in res.graph and "office-L9" in rec.graph
     assert "office-L1" in res.graph and "office-start" in res.graph
     assert [e.place for e in events if e.kind == "dropped office"] == ["office-L9"]
+    assert "same_picture" not in res.graph.graph               # no keys written: no pair to list
     monkeypatch.setattr("agent.explore.DROP_EDGELESS_OFFICES", False)
     assert "office-L9" in Explorer.run(ex).graph
 

@@ -57,6 +57,13 @@ def test_json_round_trip_small(tmp_path):
     assert graphs_equal(g, load_graph(tmp_path / "s.json"))
 
 
+def test_the_same_picture_pairs_of_an_explored_graph_survive_json(tmp_path):
+    g = _small()
+    g.graph["same_picture"] = [["L1", "L5"]]
+    save_graph(g, tmp_path / "s.json")
+    assert load_graph(tmp_path / "s.json").graph["same_picture"] == [["L1", "L5"]]
+
+
 def test_graphs_equal_notices_differences():
     a, b = _small(), _small()
     assert graphs_equal(a, b)
@@ -196,6 +203,8 @@ def test_invalid_json(tmp_path):
     ({"directed": True, "nodes": [{"id": "A"}, {"id": "B"}, {"id": "C"}],
       "links": [{"source": "A", "target": "B", "behavior": "cf"}, {"source": "A", "target": "C", "behavior": "cf"}]},
      ["deterministic"]),
+    ({"directed": True, "graph": {"same_picture": [["L1"]]}, "nodes": [{"id": "A"}], "links": []},
+     ["same_picture", "[name, name] pairs"]),
 ])
 def test_bad_node_link_json(tmp_path, payload, words):
     path = tmp_path / "bad.json"

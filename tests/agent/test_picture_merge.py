@@ -7,7 +7,7 @@ import pytest
 
 from agent.errors import BehavenavError
 from agent.perception import LandmarkMemory
-from agent.picture_merge import merge_pictures, twice_written
+from agent.picture_merge import merge_pictures, same_pictures, twice_written
 
 
 def _unit(v) -> np.ndarray:
@@ -69,6 +69,17 @@ def test_nothing_merges_below_the_cosine_or_across_shared_door_points():
     assert twice_written(g, mem, min_cos=0.999) == []
     g.nodes["door-L3-left"]["doors"]["L2"] = "right"     # L3 now shares its point with another picture
     assert twice_written(g, mem) == []
+
+
+def test_one_picture_whose_name_shares_a_door_point_is_listed_not_merged():
+    """L5 (at a facing pair's point) has L1's keys: not merged, but listed as the same picture; a hall's
+    picture like L1's and a pair below the cosine are not."""
+    g, mem = _graph(), _memory()
+    mem.add_keys("L6", _unit([[1, 0, 0.05, 0]]))
+    out = merge_pictures(g, mem, twice_written(g, mem))
+    same = same_pictures(out, mem)
+    assert [(a, b) for a, b, _ in same] == [("L1", "L5")] and same[0][2] > 0.9
+    assert same_pictures(out, mem, min_cos=0.999) == []
 
 
 def test_memory_merge_names_an_unknown_place():
