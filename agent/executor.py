@@ -376,9 +376,10 @@ def run_back_to(graph: nx.DiGraph, node: str, office: str | None = None) -> list
 def enter_from(graph: nx.DiGraph, point: str, office: str) -> Triplet | None:
     """The io from ``point`` into ``office``: the graph's edge, else the one towards the side where
     ``point`` has the office's picture.  A learned twin may lack the edge although its door is
-    known: in eval 1000009 exploration reached O7's door point from the hall by chr only, the
-    plans to go there and try the io (from a cf, as io needs) failed, and three missions that
-    drove past the door on the other side ended in the hall."""
+    known: in eval 1000009 exploration reached O7's door point from the hall by chr only, and the
+    plans to go there and try the io (from a cf, as io needs) failed; three missions that drove past
+    the door on the other side ended in the hall.  (Exploration now adds such an io where the side
+    holds one office, ``agent.explore.INFER_KNOWN_IO``; this covers points with two.)"""
     if graph.has_edge(point, office):
         behavior = graph.edges[point, office]["behavior"]
         return (point, behavior, office) if FAMILY_OF.get(behavior) == "io" else None

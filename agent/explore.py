@@ -104,7 +104,7 @@ from agent.guided import GraphRecorder
 from agent.observation import Body, Observation
 from agent.perception import LandmarkMemory, PlaceDetector
 from agent.perception_models import FOV_DEG, PICTURE_PROB
-from agent.picture_merge import MIN_COS, merge_pictures, same_pictures, twice_written
+from agent.picture_merge import MIN_COS, keys_agreement, merge_pictures, same_pictures, twice_written
 
 START = "start"                     # the key of the start office until its picture is known
 OBJ_MIN = PICTURE_PROB              # sigmoid(objectness) of a region that shows a picture
@@ -1479,7 +1479,7 @@ class Explorer:
         their keys (SIDE_KEYS); the first time they are not, an event says so."""
         if a not in self.memory.places or b not in self.memory.places:
             return True
-        cos = self.memory.keys_cosine(self.memory.keys_of(a), b)
+        cos = keys_agreement(self.memory, a, b)
         if cos >= MIN_COS:
             return True
         if (a, b) not in self.kept_apart:

@@ -6,7 +6,9 @@ points, and cf edges between a door point and its own copy (the ground truth has
 views a picture is *written* from are taken facing it, so two writings of one picture agree far more
 than those of two pictures do: on the memories that exploration wrote on the 20 eval buildings
 (session 29's code), the mean cosine between their keys was 0.8 or more for 56 of the 70 pairs of
-names written for one place and for 1 of the 1586 pairs of different places.
+names written for one place and for 1 of the 1586 pairs of different places.  The names are compared
+by their agreeing slots (:func:`agreeing_slots`): on session 33's and session 29's 20 eval
+explorations that moved 3 and 4 pairs of one picture over 0.8, and no pair of two.
 
 :func:`twice_written` finds such pairs in a finished exploration and :func:`merge_pictures` makes each
 one place again: offices and hall mouths of the two names become one node, door points that serve
@@ -19,6 +21,7 @@ second name hung on O2's door point).
 from __future__ import annotations
 
 import networkx as nx
+import numpy as np
 
 from agent.perception import LandmarkMemory
 
@@ -37,6 +40,25 @@ def picture_kinds(graph: nx.DiGraph) -> dict[str, str]:
     return kinds
 
 
+def agreeing_slots(keys: np.ndarray) -> np.ndarray:
+    """The slots of one name that agree with its others.  A slot whose mean cosine with the rest is
+    below 0 was written from a view whose region was not the picture, and it drags down the mean
+    with every other name (eval 1000017: L11's fourth slot, -0.46 against its other three, which
+    agreed 0.56-0.96 among themselves; its three names of O7 scored 0.36-0.53 against each other,
+    0.84-0.88 without such slots).  With fewer than 3 slots, or fewer than 2 left, all of them."""
+    keys = np.asarray(keys, np.float32)
+    if len(keys) < 3:
+        return keys
+    own = ((keys @ keys.T).sum(1) - 1.0) / (len(keys) - 1)
+    keep = own >= 0.0
+    return keys[keep] if keep.sum() >= 2 else keys
+
+
+def keys_agreement(memory: LandmarkMemory, a: str, b: str) -> float:
+    """The mean cosine between the agreeing slots of names ``a`` and ``b``: MIN_COS or more, one picture."""
+    return float((agreeing_slots(memory.keys_of(a)) @ agreeing_slots(memory.keys_of(b)).T).mean())
+
+
 def shared_pictures(graph: nx.DiGraph) -> set[str]:
     """Pictures named at a door point together with another picture (facing or close doors)."""
     return {p for _, a in graph.nodes(data=True) if len(a.get("doors") or {}) > 1 for p in a["doors"]}
@@ -53,7 +75,7 @@ def same_pictures(graph: nx.DiGraph, memory: LandmarkMemory, min_cos: float = MI
     for i, a in enumerate(names):
         for b in names[i + 1:]:
             if kinds[a] == kinds[b] and (a in shared or b in shared):
-                cos = memory.keys_cosine(memory.keys_of(a), b)
+                cos = keys_agreement(memory, a, b)
                 if cos >= min_cos:
                     out.append((a, b, cos))
     return out
@@ -65,7 +87,7 @@ def twice_written(graph: nx.DiGraph, memory: LandmarkMemory, min_cos: float = MI
     kinds = picture_kinds(graph)
     shared = shared_pictures(graph)
     names = [p for p in memory.places if p in kinds and p not in shared]
-    pairs = sorted(((memory.keys_cosine(memory.keys_of(a), b), a, b)
+    pairs = sorted(((keys_agreement(memory, a, b), a, b)
                     for i, a in enumerate(names) for b in names[i + 1:] if kinds[a] == kinds[b]), reverse=True)
     root: dict[str, str] = {}
 

@@ -7,7 +7,7 @@ import pytest
 
 from agent.errors import BehavenavError
 from agent.perception import LandmarkMemory
-from agent.picture_merge import merge_pictures, same_pictures, twice_written
+from agent.picture_merge import agreeing_slots, keys_agreement, merge_pictures, same_pictures, twice_written
 
 
 def _unit(v) -> np.ndarray:
@@ -80,6 +80,23 @@ def test_one_picture_whose_name_shares_a_door_point_is_listed_not_merged():
     same = same_pictures(out, mem)
     assert [(a, b) for a, b, _ in same] == [("L1", "L5")] and same[0][2] > 0.9
     assert same_pictures(out, mem, min_cos=0.999) == []
+
+
+def test_a_slot_that_disagrees_with_its_names_other_slots_does_not_count():
+    """One of L7's four views showed something else: without it L7 and L8 are one picture (their
+    plain mean says no), and twice_written merges them; two names of two pictures stay apart."""
+    mem = LandmarkMemory(detector=object())
+    mem.add_keys("L7", _unit([[1, 0.1, 0, 0], [1, 0, 0.1, 0], [1, -0.1, 0, 0], [-1, 0, 0, 0.3]]))
+    mem.add_keys("L8", _unit([[1, 0, 0, 0.05], [1, 0.05, 0, 0], [1, 0, -0.05, 0]]))
+    mem.add_keys("L9", _unit([[0, 1, 0, 0], [0, 1, 0.1, 0], [0, 1, -0.1, 0]]))
+    assert len(agreeing_slots(mem.keys_of("L7"))) == 3 and len(agreeing_slots(mem.keys_of("L8"))) == 3
+    assert len(agreeing_slots(mem.keys_of("L7")[:2])) == 2          # too few to tell: all kept
+    assert mem.keys_cosine(mem.keys_of("L7"), "L8") < 0.8 <= keys_agreement(mem, "L7", "L8")
+    assert keys_agreement(mem, "L7", "L9") < 0.2
+    g = nx.DiGraph()
+    for p in ("L7", "L8", "L9"):
+        g.add_node(f"office-{p}", kind="office", landmark=p)
+    assert [(k, d) for k, d, _ in twice_written(g, mem)] == [("L7", "L8")]
 
 
 def test_memory_merge_names_an_unknown_place():
