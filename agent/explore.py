@@ -366,8 +366,8 @@ INFER_UNTRIED_IO = True
 INFER_KNOWN_IO = True
 # Last, a picture written under two names (lmpd missed it passing, so it was written anew) is made
 # one place again: offices, hall mouths and door points of the two names merge, and the memory keeps
-# one name (agent.picture_merge, by the cosine of the two names' keys, which are taken facing the
-# picture both times).  It runs on the finished graph, so the path is the same either way.  Eval (the
+# one name (agent.picture_merge, by the mean cosine of the two names' agreeing keys, which are taken
+# facing the picture both times).  It runs on the finished graph, so the path is the same either way.  Eval (the
 # README's status commands): 93.04 / 93.56% -> 93.37 / 93.56% (17 merges, all of one picture; missions
 # 196 of 240 both ways); val 500000-500005 92.95 / 87.58% -> 93.51 / 87.58% (4 merges, all right).
 # One-off measurements on session 29's pickled eval explorations (scripts not kept): a cf from a door
