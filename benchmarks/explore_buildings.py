@@ -89,6 +89,12 @@ def true_cf_pairs(score: dict, key: str) -> int:
     return ok
 
 
+def one_place(score: dict, pairs: list) -> int:
+    """How many pairs of written names (their first two items) the simulator saw one place's picture in."""
+    place = score["landmark_places"].get
+    return sum(place(p[0]) is not None and place(p[0]) == place(p[1]) for p in pairs)
+
+
 GAP_CLASSES = ("inverted", "under 0.7 m", "under 1.5 m", "1.5 m or more")
 
 
@@ -155,9 +161,8 @@ def main(argv=None) -> int:
                    same_keys=s.get("same_keys", {"pictures": 0, "right": 0}),
                    pictures_merged=s.get("pictures_merged", []), before_picture_merge=s.get("before_picture_merge"),
                    offices_cut_off=len(s.get("offices_cut_off", [])),
-                   pictures_merged_right=sum(s["landmark_places"].get(a) is not None
-                                             and s["landmark_places"].get(a) == s["landmark_places"].get(b)
-                                             for a, b, _ in s.get("pictures_merged", [])),
+                   pictures_merged_right=one_place(s, s.get("pictures_merged", [])),
+                   same_picture=s.get("same_picture", []), same_picture_right=one_place(s, s.get("same_picture", [])),
                    merged=len(s.get("merged", [])), split=len(s.get("split", [])), split_right=true_cf_pairs(s, "split"),
                    skipped=len(s.get("skipped", [])), skipped_right=true_cf_pairs(s, "skipped"),
                    cf_by_picture_gap=cf_by_picture_gap(s["_objects"]["plan"], s["_objects"]["truth"],
@@ -211,6 +216,8 @@ def main(argv=None) -> int:
         summary["before_picture_merge"] = {"precision": precision, "recall": recall,
                                            "pictures_merged": sum(len(r["pictures_merged"]) for r in rows),
                                            "merged_right": sum(r["pictures_merged_right"] for r in rows)}
+    summary["same_picture"] = {"pairs": sum(len(r["same_picture"]) for r in rows),
+                               "right": sum(r["same_picture_right"] for r in rows)}
     if args.missions:
         summary["missions_learned"] = sum(r["missions"]["learned"] for r in rows)
         summary["missions_truth"] = sum(r["missions"]["truth"] for r in rows)

@@ -1116,6 +1116,8 @@ def test_the_exploration_benchmark_judges_each_split_by_the_ground_truth():
     assert mod.true_cf_pairs(score, "split") == 1          # only p then q is a true pair of points in the true order
     score["skipped"] = [["p", "q"], ["q", "o"]]
     assert mod.true_cf_pairs(score, "skipped") == 1   # q -> o is an iol in the truth, not a cf
+    score["landmark_places"] = {"L1": "O1", "L2": "O2", "L3": "O1"}
+    assert mod.one_place(score, [["L1", "L3"], ["L1", "L2"], ["L1", "L9"], ["L9", "L8", 0.9]]) == 1
 
 
 def test_the_belief_benchmark_sorts_recorded_edges_by_cause():
