@@ -1871,8 +1871,8 @@ class Explorer:
                                        detail=f"{keep}: one picture written twice (keys' cosine {cos:.3f})"))
         start = self.rec.resolve(f"office-{START}")          # kept: where the robot began
         lone = [n for n, a in graph.nodes(data=True)
-                if a.get("kind") == "office" and not graph.degree(n) and n != start]
-        if DROP_EDGELESS_OFFICES and lone:
+                if a.get("kind") == "office" and not graph.degree(n) and n != start] if DROP_EDGELESS_OFFICES else []
+        if lone:
             graph = graph.copy()
             graph.remove_nodes_from(lone)
             for node in lone:
