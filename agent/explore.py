@@ -92,7 +92,7 @@ from __future__ import annotations
 import math
 from collections import Counter, deque
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Callable, Sequence
 
 import networkx as nx
 import numpy as np
@@ -321,6 +321,19 @@ OTHER_WAY_OUT = True
 COMPASS = True
 COMPASS_DEG = 45.0
 COMPASS_STEPS = 10                    # the heading of a sighting: the mean over the cf's last steps
+# A cf that passes a picture within its first COMPASS_STEPS steps (the door right after a ch, or the
+# next door after an oo) gave that sighting no heading, so the compass could not rule its name out:
+# eval 1000007 took O7's picture for O6's (L7) 8 steps after a chr into the east corridor, heading
+# 89 deg off O6's door, and joined O5's door point to O8's by cf both ways.  COMPASS_EARLY: from
+# COMPASS_MIN_STEPS steps on, the mean of the steps so far is the heading, if they lie within
+# COMPASS_SETTLED_DEG of each other (not still turning) (``sighting_heading``).  Off: it fixed that
+# sighting, but it changes the path, and on the 20 eval buildings (session 35, with PICTURE_PAST at
+# one threshold of 1.5 m) four explorations came out otherwise and the rest the same: precision /
+# recall 95.19 / 96.21 -> 95.37 / 96.50%, missions 207 -> 206 of 240 (1000004 9 -> 7, 1000007
+# 9 -> 4, 1000018 6 -> 12, 1000005 11 -> 11): no gain that is not chance.
+COMPASS_EARLY = False
+COMPASS_MIN_STEPS = 3
+COMPASS_SETTLED_DEG = 10.0
 # Out of one office straight into the one whose door faces it (oio): the ground truth has that edge for
 # doors at the same place along the corridor, and 10 of the 74 edges exploration missed on eval were
 # oio, never tried.  It is tried from an office whose door point holds a door on the other side too,
@@ -706,6 +719,19 @@ class Gyro:
         return getattr(self.body, name)
 
 
+def sighting_heading(recent: Sequence[float]) -> float | None:
+    """The heading (rad) a picture passed at, from the gyro's headings over a cf's last steps (at most
+    COMPASS_STEPS of them): their mean once there are COMPASS_STEPS; with COMPASS_EARLY, from
+    COMPASS_MIN_STEPS on if they lie within COMPASS_SETTLED_DEG; else None (unsettled)."""
+    n = len(recent)
+    if n >= COMPASS_STEPS:
+        return sum(recent) / n
+    if COMPASS_EARLY and n >= COMPASS_MIN_STEPS and \
+            max(recent) - min(recent) <= math.radians(COMPASS_SETTLED_DEG):
+        return sum(recent) / n
+    return None
+
+
 def angle_between(a: float, b: float) -> float:
     """The absolute difference of two headings, in degrees (0-180)."""
     return abs(math.degrees(math.atan2(math.sin(a - b), math.cos(a - b))))
@@ -889,7 +915,7 @@ class Explorer:
         metres = 0.0
         recent: deque[float] = deque(maxlen=COMPASS_STEPS)
         for k in range(CF_LIMIT):
-            heading = sum(recent) / len(recent) if len(recent) == COMPASS_STEPS else None
+            heading = sighting_heading(recent)
             obs = self.body.observe()
             look = self.eyes.look(obs)
             types.append(look.place_type)

@@ -505,6 +505,23 @@ def test_a_known_picture_passing_at_a_heading_it_cannot_have_is_written_as_new(m
     assert gyro.heading == pytest.approx(10 * CONTROL_DT)
 
 
+def test_a_picture_passed_early_in_a_cf_can_have_a_heading_once_the_robot_runs_straight(monkeypatch):
+    """The heading of a sighting is the mean of the cf's last COMPASS_STEPS gyro headings; a picture
+    passed sooner (the door right after a ch) gets the mean of the steps so far from
+    COMPASS_MIN_STEPS on, if they lie within COMPASS_SETTLED_DEG (not still turning), so the compass
+    can rule its name out; without COMPASS_EARLY (off: see its comment) it has none."""
+    import agent.explore as X
+    monkeypatch.setattr(X, "COMPASS_EARLY", True)
+    straight = [1.0, 1.01, 0.99]
+    assert X.sighting_heading(straight) == pytest.approx(1.0)
+    assert X.sighting_heading(straight[:X.COMPASS_MIN_STEPS - 1]) is None
+    turning = [1.0, 1.1, 1.2, 1.3]                                    # 17 deg over four steps
+    assert X.sighting_heading(turning) is None
+    assert X.sighting_heading([0.1 * k for k in range(X.COMPASS_STEPS)]) == pytest.approx(0.45)
+    monkeypatch.setattr(X, "COMPASS_EARLY", False)
+    assert X.sighting_heading(straight) is None
+
+
 def test_a_walk_runs_a_behavior_the_place_allows():
     """With no known way to what is left, the walk moves: it runs one of the behaviors the place allows
     (a surveyed hall's exits, never one ruled out; a door's office only when cf brought it there)."""
