@@ -98,6 +98,21 @@ def landmark_votes(world, poses: list, frames: list[int], regions: list[int | No
     return votes
 
 
+def picture_past_right(graph, truth, plan, match: dict, table: dict) -> dict[str, int]:
+    """How many of the learned door points' ``picture_past`` entries (agent.explore.PICTURE_PAST) say
+    what the building has: ``right`` of ``learned``, judged where the door point and picture match."""
+    from sim.tour import picture_sides
+    sides, out = picture_sides(plan), {"learned": 0, "right": 0}
+    for node, attrs in graph.nodes(data=True):
+        for picture, past in (attrs.get("picture_past") or {}).items():
+            out["learned"] += 1
+            t = truth.nodes[match[node]] if match.get(node) in truth else {}
+            place = table.get(picture)
+            if t.get("direction") in ("r", "l") and place in sides:
+                out["right"] += (sides[place] * (1 if t["direction"] == "r" else -1) > 0) == bool(past)
+    return out
+
+
 def budgets(offices: int) -> tuple[int, int]:
     """The default activation and step budgets of exploring a building of ``offices`` offices."""
     return 30 * offices + 60, 2500 * offices + 5000
@@ -168,6 +183,7 @@ def explore_building(seed: int, offices: int = DEFAULT_OFFICES, start: str = "O1
     score["pictures_merged"] = [[keep, drop, round(cos, 3)] for keep, drop, cos in res.pictures_merged]
     score["offices_cut_off"] = cut_off_offices(res.graph)
     score["same_picture"] = res.graph.graph.get("same_picture", [])
+    score["picture_past"] = picture_past_right(res.graph, truth, plan, score["match"], table)
     if res.unmerged is not None:
         before = score_graph(res.unmerged, truth, table) if res.pictures_merged else score
         score["before_picture_merge"] = {k: before[k] for k in ("precision", "recall", "edges")}
@@ -272,6 +288,9 @@ def run(args: argparse.Namespace) -> int:
     if score["same_keys"]["pictures"]:
         print(f"pictures named by their keys instead of written anew: {score['same_keys']['pictures']} "
               f"({score['same_keys']['right']} truly that picture)")
+    if score["picture_past"]["learned"]:
+        print(f"where office pictures hang (past or before their doors), learned at door points: "
+              f"{score['picture_past']['learned']} ({score['picture_past']['right']} as the building has them)")
     if score["untried"]:
         print(f"not reached within the budget: {len(score['untried'])} (place, behavior) pairs")
     if score["offices_cut_off"]:

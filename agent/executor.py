@@ -877,7 +877,12 @@ class _StopRule:
         return CF_PAST_DOOR_M if past else CF_BEFORE_DOOR_M
 
     def _past_door(self, picture: str) -> bool | None:
-        """Whether office picture ``picture`` hangs past its door in this run's direction (None: not known)."""
+        """Whether office picture ``picture`` hangs past its door in this run's direction (None: not
+        known): what the target door point learned by exploring says (``picture_past``, see
+        :data:`agent.explore.PICTURE_PAST`), else what the presenter said."""
+        learned = self.graph.nodes[self.target].get("picture_past") or {}
+        if picture in learned:
+            return bool(learned[picture])
         if picture not in self.sides:
             return None
         return self.sides[picture] * (1 if self.direction == "r" else -1) > 0

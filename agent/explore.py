@@ -400,6 +400,25 @@ DROP_EDGELESS_OFFICES = True
 # Eval 1000002: O8 written as L10 and L14 (keys' cosine 0.895), a plan's cf to L10's door point
 # drove on past it to the dead end while lmpd named the picture L14 (SAME_PICTURE).
 SAME_PICTURE = True
+# Where an office's picture hangs: a run to a door whose picture hangs before it (0.85 m, in that
+# direction) must go on further after the picture leaves the view than one whose picture hangs past
+# it (the executor's CF_BEFORE_DOOR_M / CF_PAST_DOOR_M; a guided tour says which).  Without it, a
+# mission on a learned graph stopped halfway and the io started about 2 m before the door or further,
+# where it times out (eval 1000007: both south-going plans to O1, whose picture hangs before its door
+# beyond O2's).  The explorer measures it: an io after a cf finds its door ``door_m`` past where the
+# picture left the view (about LOOK_AHEAD_M ahead then).  The picture hangs past its door when
+# ``door_m`` is below PICTURE_PAST_M[0], before it when above PICTURE_PAST_M[1]; in between it is not
+# known (the executor's default run-on).  Measured on session 35's 20 eval explorations (308 doors
+# measured from their own door point): pictures past their doors 0.73-2.20 m (15 of 158 over 1.4),
+# before them 1.02-3.39 m (15 of 150 under 2.3, one under 1.4); one threshold (1.5 m) was wrong for
+# 16.  The door point of the other direction gets the opposite.
+# Written into the finished graph as each door point's ``picture_past`` (picture -> bool), read by the
+# executor; the path does not depend on it.
+PICTURE_PAST = True
+PICTURE_PAST_M = (1.4, 2.3)
+# PICTURE_PAST_LIVE (off: not measured yet): the same written before each leg that exploration runs on
+# the executor, so its own runs to known doors stop where an io can start (this changes the path).
+PICTURE_PAST_LIVE = False
 # A facing picture (one view at the frame's other edge, then the look) that nothing names, at a door
 # point whose passing picture is known and that holds one picture on that side already, is that
 # picture: written anew it names the same office (two names on one side of a point are merged).  In
@@ -729,6 +748,16 @@ def sighting_heading(recent: Sequence[float]) -> float | None:
     if COMPASS_EARLY and n >= COMPASS_MIN_STEPS and \
             max(recent) - min(recent) <= math.radians(COMPASS_SETTLED_DEG):
         return sum(recent) / n
+    return None
+
+
+def picture_past(door_m: float) -> bool | None:
+    """Whether an office picture hangs past its door, from ``door_m``, the metres from where it left
+    the view to its door (see PICTURE_PAST): True, False, or None where that cannot tell."""
+    if door_m < PICTURE_PAST_M[0]:
+        return True
+    if door_m > PICTURE_PAST_M[1]:
+        return False
     return None
 
 
@@ -1580,6 +1609,8 @@ class Explorer:
         return by
 
     def _navigate(self, here: str, plan: list) -> str | None:
+        if PICTURE_PAST and PICTURE_PAST_LIVE:
+            self._mark_picture_past()
         ex = Executor(self.body, self.rec.graph, self.memory, weights=self.weights, pd=self.pd,
                       should_stop=self.should_stop, overshoot=OVERSHOOT)
         res = ex.run(plan, here)
@@ -1890,6 +1921,8 @@ class Explorer:
         failed = sorted(f"{n} {b}" for n, b in self.impossible if n not in cut)
         uncompleted = self.rec.graph.copy()
         completed = self._complete(todo) if CORRIDOR_ORDER else []
+        if PICTURE_PAST:
+            self._mark_picture_past()
         unmerged, twice = self.rec.graph, twice_written(self.rec.graph, self.memory) if PICTURE_MERGE else []
         graph = merge_pictures(unmerged, self.memory, twice) if twice else unmerged
         for keep, drop, cos in twice:
@@ -1914,6 +1947,27 @@ class Explorer:
                              list(self.rec.conflicts), stopped, cut, uncut, list(self.merged), list(self.split),
                              [(self.rec.resolve(u), self.rec.resolve(v)) for u, v, _ in self.inserted],
                              completed, uncompleted, twice, unmerged)
+
+    def _mark_picture_past(self) -> None:
+        """Each door point's ``picture_past``: for each office picture on it, whether it hangs past its
+        door in that point's direction of travel, from the io odometry of this direction or of the
+        other (see PICTURE_PAST)."""
+        for node, attrs in self.rec.graph.nodes(data=True):
+            past = {}
+            for picture, side in (attrs.get("doors") or {}).items():
+                if (picture, side) in self.door_m:
+                    this = picture_past(self.door_m[(picture, side)])
+                elif (picture, OTHER_SIDE.get(side)) in self.door_m:
+                    other = picture_past(self.door_m[(picture, OTHER_SIDE[side])])
+                    this = None if other is None else not other
+                else:
+                    this = None
+                if this is not None:
+                    past[picture] = this
+            if past:
+                attrs["picture_past"] = past
+            else:
+                attrs.pop("picture_past", None)
 
     def _complete(self, untried: list[tuple[str, str]]) -> list[str]:
         """The finished graph completed from each corridor's one order of doors (see CORRIDOR_ORDER);

@@ -131,6 +131,11 @@ def from_node_link(data: dict, *, source: str = "<json>") -> nx.DiGraph:
                              f"of picture names, got {json.dumps(same)[:80]}")
     for node, attrs in graph.nodes(data=True):
         attrs.setdefault("kind", kind_from_id(str(node)))
+        past = attrs.get("picture_past")
+        if past is not None and not (isinstance(past, dict) and all(
+                isinstance(k, str) and isinstance(v, bool) for k, v in past.items())):
+            raise BehavenavError(f"{source}: node {node!r}: 'picture_past' must map picture names to true "
+                                 f"(hangs past its door) or false (before it), got {json.dumps(past)[:80]}")
     return graph
 
 

@@ -145,6 +145,12 @@ def merge_pictures(graph: nx.DiGraph, memory: LandmarkMemory, pairs: list[tuple[
                 doors[name.get(picture, picture)] = side
             for picture in [p for p in doors if p in name]:
                 del doors[picture]
+        if a.get("picture_past"):             # where each picture hangs (agent.explore.PICTURE_PAST)
+            past = out.nodes[m].setdefault("picture_past", {})
+            for picture, value in a["picture_past"].items():
+                past.setdefault(name.get(picture, picture), value)
+            for picture in [p for p in past if p in name]:
+                del past[picture]
     kept_first = sorted(graph.edges(data=True), key=lambda e: (e[0] in node_of) + (e[1] in node_of))
     for u, v, d in kept_first:
         mu, mv = node_of.get(u, u), node_of.get(v, v)

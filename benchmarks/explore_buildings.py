@@ -17,7 +17,9 @@ the graphs (``agent.explore.CUT_DOORLESS``; the robot's path does not depend on 
 ``before_picture_merge`` before pictures written twice were merged (``agent.picture_merge``, last;
 with how many were merged and how many of those truly showed one picture).  Its ``same_keys``
 counts the pictures not written anew because their keys agreed with a written picture's
-(``agent.explore.SAME_KEYS``) and how many of them really showed that picture.
+(``agent.explore.SAME_KEYS``) and how many of them really showed that picture.  Its ``picture_past``
+counts the door points' pictures whose place past or before their door exploration learned
+(``agent.explore.PICTURE_PAST``) and how many of those say what the building has.
 One core (torch threads 1); this takes minutes per building.
 """
 from __future__ import annotations
@@ -163,6 +165,7 @@ def main(argv=None) -> int:
                    offices_cut_off=len(s.get("offices_cut_off", [])),
                    pictures_merged_right=one_place(s, s.get("pictures_merged", [])),
                    same_picture=s.get("same_picture", []), same_picture_right=one_place(s, s.get("same_picture", [])),
+                   picture_past=s.get("picture_past", {"learned": 0, "right": 0}),
                    merged=len(s.get("merged", [])), split=len(s.get("split", [])), split_right=true_cf_pairs(s, "split"),
                    skipped=len(s.get("skipped", [])), skipped_right=true_cf_pairs(s, "skipped"),
                    cf_by_picture_gap=cf_by_picture_gap(s["_objects"]["plan"], s["_objects"]["truth"],
@@ -218,6 +221,7 @@ def main(argv=None) -> int:
                                            "merged_right": sum(r["pictures_merged_right"] for r in rows)}
     summary["same_picture"] = {"pairs": sum(len(r["same_picture"]) for r in rows),
                                "right": sum(r["same_picture_right"] for r in rows)}
+    summary["picture_past"] = {k: sum(r["picture_past"][k] for r in rows) for k in ("learned", "right")}
     if args.missions:
         summary["missions_learned"] = sum(r["missions"]["learned"] for r in rows)
         summary["missions_truth"] = sum(r["missions"]["truth"] for r in rows)

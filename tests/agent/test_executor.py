@@ -588,3 +588,30 @@ def test_a_run_to_the_second_of_two_doors_at_one_stop_may_stop_at_either_picture
                                overshoot=True)
     assert _StopRule(ex, [("A", "cf", "P1"), ("P1", "cf", "P2")]).targets == {"L1", "L2"}
     assert _StopRule(ex, [("A", "cf", "P1")]).targets == {"L1"}
+
+
+def test_a_learned_door_point_says_how_far_on_to_go_after_its_picture():
+    """A learned door point has no direction and the tour said nothing (``picture_sides`` empty): the
+    run went on CF_EDGE_AFTER_M after the picture reached the image side whatever the door, and the
+    io started about 2 m before a door whose picture hangs before it.  Exploration writes where
+    each picture hangs (``picture_past``), and the run goes on as the tour's would."""
+    import types
+
+    import networkx as nx
+
+    from agent.executor import CF_BEFORE_DOOR_M, CF_EDGE_AFTER_M, CF_PAST_DOOR_M, _StopRule
+    g = nx.DiGraph()
+    g.add_node("start-1", kind="point")
+    g.add_node("door-L2-left", kind="point", doors={"L2": "left", "L9": "right"},
+               picture_past={"L2": False, "L9": True})
+    g.add_node("office-L2", kind="office", landmark="L2")
+    g.add_edge("start-1", "door-L2-left", behavior="cf")
+    g.add_edge("door-L2-left", "office-L2", behavior="iol")
+    ex = types.SimpleNamespace(graph=g, senses=types.SimpleNamespace(cols=10), picture_sides={}, map_prior=False,
+                               overshoot=True)
+    rule = _StopRule(ex, [("start-1", "cf", "door-L2-left")])
+    assert rule._edge_after("L2") == CF_BEFORE_DOOR_M
+    assert rule._edge_after("L9") == CF_PAST_DOOR_M
+    assert rule._edge_after("L5") == CF_EDGE_AFTER_M                  # not learned: as before
+    del g.nodes["door-L2-left"]["picture_past"]
+    assert _StopRule(ex, [("start-1", "cf", "door-L2-left")])._edge_after("L2") == CF_EDGE_AFTER_M

@@ -983,6 +983,28 @@ def test_the_track_odometer_reads_the_travel_along_the_corridor_between_corridor
     assert TrackOdometer(Gyro(_LogBody()), Pd()).along(0.0) is None      # no frame seen
 
 
+def test_the_finished_graph_says_where_each_office_picture_hangs_from_the_io_odometry():
+    """An io after a cf found L2's door 2.7 m past where its picture left the view (the picture hangs
+    before the door) and L3's 1.0 m (past it): each door point gets ``picture_past``, and the door
+    point of the other direction the opposite; a picture whose door was never measured gets none,
+    nor one measured in between (PICTURE_PAST_M)."""
+    from agent.explore import PICTURE_PAST_M
+    ex = Explorer(_NoBody())
+    rec = ex.rec
+    p, q, back = rec.door({"L2": "left", "L4": "right"}), rec.door({"L3": "left"}), rec.door({"L2": "right"})
+    r = rec.door({"L5": "right"})
+    ex.door_m[("L2", "left")], ex.door_m[("L3", "left")] = PICTURE_PAST_M[1] + 0.4, PICTURE_PAST_M[0] - 0.4
+    ex.door_m[("L5", "right")] = sum(PICTURE_PAST_M) / 2
+    ex._mark_picture_past()
+    assert rec.graph.nodes[p]["picture_past"] == {"L2": False}
+    assert rec.graph.nodes[q]["picture_past"] == {"L3": True}
+    assert rec.graph.nodes[back]["picture_past"] == {"L2": True}
+    assert "picture_past" not in rec.graph.nodes[r]
+    ex.door_m[("L5", "right")] = PICTURE_PAST_M[0] - 0.4
+    ex._mark_picture_past()
+    assert rec.graph.nodes[r]["picture_past"] == {"L5": True}
+
+
 def test_doors_close_together_are_put_in_door_order_by_odometry():
     """One stop showed two doors (one point) that odometry puts 1 m apart: two points, the nearer door
     first (0.8 m apart: still one); two points whose doors come in the other order than their

@@ -64,6 +64,14 @@ def test_the_same_picture_pairs_of_an_explored_graph_survive_json(tmp_path):
     assert load_graph(tmp_path / "s.json").graph["same_picture"] == [["L1", "L5"]]
 
 
+def test_where_a_learned_door_points_pictures_hang_survives_json(tmp_path):
+    g = _small()
+    node = next(iter(g.nodes))
+    g.nodes[node]["picture_past"] = {"L1": True, "L2": False}
+    save_graph(g, tmp_path / "p.json")
+    assert load_graph(tmp_path / "p.json").nodes[node]["picture_past"] == {"L1": True, "L2": False}
+
+
 def test_graphs_equal_notices_differences():
     a, b = _small(), _small()
     assert graphs_equal(a, b)
@@ -205,6 +213,10 @@ def test_invalid_json(tmp_path):
      ["deterministic"]),
     ({"directed": True, "graph": {"same_picture": [["L1"]]}, "nodes": [{"id": "A"}], "links": []},
      ["same_picture", "[name, name] pairs"]),
+    ({"directed": True, "nodes": [{"id": "door-L1-left", "picture_past": {"L1": "yes"}}], "links": []},
+     ["door-L1-left", "picture_past", "true", "before"]),
+    ({"directed": True, "nodes": [{"id": "door-L1-left", "picture_past": [1]}], "links": []},
+     ["picture_past", "[1]"]),
 ])
 def test_bad_node_link_json(tmp_path, payload, words):
     path = tmp_path / "bad.json"

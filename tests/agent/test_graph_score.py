@@ -76,3 +76,21 @@ def test_diff_png(truth, tmp_path):
     path = save_graph_diff_png(generate(3, 8), truth, score_graph(g, truth), tmp_path / "d.png", scale_px_per_m=8)
     im = Image.open(path)
     assert im.width > 3 * 300 and im.height > 200
+
+
+def test_where_learned_pictures_hang_is_judged_by_the_building():
+    """``picture_past_right`` counts a learned door point's picture as right when it says what the
+    building has in that point's direction (sim.tour.picture_sides), wrong when the opposite."""
+    from agent.cli_explore import picture_past_right
+    from sim.tour import picture_sides
+    plan = generate(3, 8)
+    truth = behavioral_graph(plan)
+    sides = picture_sides(plan)
+    point = next(n for n, a in truth.nodes(data=True) if a.get("doors") and a.get("direction") in ("r", "l"))
+    office = truth.nodes[point]["doors"][0]
+    past = sides[office] * (1 if truth.nodes[point]["direction"] == "r" else -1) > 0
+    g = nx.DiGraph()
+    g.add_node("door-L1-left", kind="point", picture_past={"L1": past, "L2": not past})
+    table = {"L1": office, "L2": office}
+    got = picture_past_right(g, truth, plan, {"door-L1-left": point}, table)
+    assert got == {"learned": 2, "right": 1}

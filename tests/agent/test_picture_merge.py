@@ -64,6 +64,20 @@ def test_a_picture_written_twice_becomes_one_place_and_its_loop_goes():
     assert g.has_node("office-L3")                   # the input graph is left as it was
 
 
+def test_where_a_merged_picture_hangs_goes_with_it():
+    """A door point of the dropped name that learned where its picture hangs (``picture_past``) gives
+    that to the kept name's door point, unless that one learned it itself."""
+    g, mem = _graph(), _memory()
+    g.nodes["door-L3-left"]["picture_past"] = {"L3": True}
+    out = merge_pictures(g, mem, twice_written(g, mem))
+    assert out.nodes["door-L1-left"]["picture_past"] == {"L1": True}
+    g, mem = _graph(), _memory()
+    g.nodes["door-L1-left"]["picture_past"] = {"L1": False}
+    g.nodes["door-L3-left"]["picture_past"] = {"L3": True}
+    assert merge_pictures(g, mem, twice_written(g, mem)).nodes["door-L1-left"]["picture_past"] == {"L1": False}
+    assert g.nodes["door-L1-left"]["picture_past"] == {"L1": False}     # the input graph untouched
+
+
 def test_nothing_merges_below_the_cosine_or_across_shared_door_points():
     g, mem = _graph(), _memory()
     assert twice_written(g, mem, min_cos=0.999) == []
