@@ -100,7 +100,8 @@ def landmark_votes(world, poses: list, frames: list[int], regions: list[int | No
 
 def picture_past_right(graph, truth, plan, match: dict, table: dict) -> dict[str, int]:
     """How many of the learned door points' ``picture_past`` entries (agent.explore.PICTURE_PAST) say
-    what the building has: ``right`` of ``learned``, judged where the door point and picture match."""
+    what the building has: ``right`` of ``learned`` (one on a door point or of a picture that matches
+    no place of the building counts as not right)."""
     from sim.tour import picture_sides
     sides, out = picture_sides(plan), {"learned": 0, "right": 0}
     for node, attrs in graph.nodes(data=True):
