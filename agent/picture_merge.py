@@ -27,6 +27,8 @@ from agent.perception import LandmarkMemory
 
 #: mean key cosine from which two written names are one picture (see the module docstring)
 MIN_COS = 0.8
+#: ... for two names on one side of the two door points of a ``same_stop`` cf (see :func:`same_stop_pairs`)
+SAME_STOP_COS = 0.5
 
 
 def picture_kinds(graph: nx.DiGraph) -> dict[str, str]:
@@ -64,19 +66,39 @@ def shared_pictures(graph: nx.DiGraph) -> set[str]:
     return {p for _, a in graph.nodes(data=True) if len(a.get("doors") or {}) > 1 for p in a["doors"]}
 
 
-def same_pictures(graph: nx.DiGraph, memory: LandmarkMemory, min_cos: float = MIN_COS) -> list[tuple[str, str, float]]:
+def same_stop_pairs(graph: nx.DiGraph) -> set[frozenset[str]]:
+    """Pairs of names on one side of the two door points of a ``same_stop`` cf.  One stop serves
+    doors close together on opposite walls; two doors on one wall are 2 m or more apart (an office is
+    3 m wide, its door 1-2 m into it), so such a pair is one door whose picture was written twice.
+    On session 35's 20 eval explorations all 5 such pairs were (keys' cosine 0.75-0.95), and none of
+    the 90 pairs on one side of a plain cf was (at most 0.71)."""
+    out = set()
+    for u, v, d in graph.edges(data=True):
+        if d.get("behavior") == "cf" and d.get("same_stop"):
+            for a, side_a in (graph.nodes[u].get("doors") or {}).items():
+                for b, side_b in (graph.nodes[v].get("doors") or {}).items():
+                    if a != b and side_a == side_b:
+                        out.add(frozenset((a, b)))
+    return out
+
+
+def same_pictures(graph: nx.DiGraph, memory: LandmarkMemory, min_cos: float = MIN_COS,
+                  same_stop_cos: float = SAME_STOP_COS) -> list[tuple[str, str, float]]:
     """``(a, b, cosine)`` for the pairs of names that are one picture by their keys but that
-    :func:`twice_written` leaves alone, one of them sharing a door point with another picture: both
-    places stay, and a plan to one accepts a sighting of the other (``same_picture`` in the graph's
-    attributes, read by :func:`agent.executor.marks`).  ``a`` is the name written first."""
-    kinds, shared = picture_kinds(graph), shared_pictures(graph)
+    :func:`twice_written` leaves alone, one of them sharing a door point with another picture, or
+    both on one side of a ``same_stop`` cf (:func:`same_stop_pairs`, where keys need only agree
+    ``same_stop_cos``): both places stay, and a plan to one accepts a sighting of the other and may
+    end at the other (``same_picture`` in the graph's attributes, read by :func:`agent.executor.marks`
+    and :func:`agent.planner.same_place`).  ``a`` is the name written first."""
+    kinds, shared, stop = picture_kinds(graph), shared_pictures(graph), same_stop_pairs(graph)
     names = [p for p in memory.places if p in kinds]
     out = []
     for i, a in enumerate(names):
         for b in names[i + 1:]:
-            if kinds[a] == kinds[b] and (a in shared or b in shared):
+            one_stop = frozenset((a, b)) in stop
+            if kinds[a] == kinds[b] and (a in shared or b in shared or one_stop):
                 cos = keys_agreement(memory, a, b)
-                if cos >= min_cos:
+                if cos >= (same_stop_cos if one_stop else min_cos):
                     out.append((a, b, cos))
     return out
 

@@ -35,11 +35,35 @@ def check_place(graph: nx.DiGraph, node: str, role: str = "place") -> None:
     raise BehavenavError(f"unknown {role} {node!r}; places in this graph include: {', '.join(close)}")
 
 
+def same_place(graph: nx.DiGraph, node: str) -> set[str]:
+    """``node`` and the places of its kind marked by another name of its picture, where the graph says
+    so twice: a ``same_picture`` pair (keys that agree) whose two names also hang on one side of the
+    door points of a ``same_stop`` cf (one door, see :func:`agent.picture_merge.same_stop_pairs`).  An
+    explored graph can keep one office under two names, and either is that office.  Keys alone are
+    not enough: eval 1000018 paired O5's picture with O7's (cosine 0.88), and a plan to O7 then
+    ended in O5."""
+    pairs = graph.graph.get("same_picture")
+    name, kind = graph.nodes[node].get("landmark"), graph.nodes[node].get("kind")
+    if not pairs or name is None or kind != "office":
+        return {node}
+    from agent.picture_merge import same_stop_pairs
+    one_door = same_stop_pairs(graph)
+    names = {name}
+    for pair in pairs:
+        if name in pair and frozenset(pair) in one_door:
+            names |= set(pair)
+    if len(names) == 1:
+        return {node}
+    return {node} | {n for n, a in graph.nodes(data=True) if a.get("kind") == "office" and a.get("landmark") in names}
+
+
 def plan_route(graph: nx.DiGraph, start: str, goal: str) -> list[Triplet]:
-    """The plan from ``start`` to ``goal`` with the fewest activations (then fewest triplets)."""
+    """The plan from ``start`` to ``goal`` with the fewest activations (then fewest triplets); it may
+    end at another name of the goal's place (:func:`same_place`) when that one is nearer."""
     check_place(graph, start, "start place")
     check_place(graph, goal, "goal place")
-    if start == goal:
+    goals = same_place(graph, goal)
+    if start in goals:
         return []
     tie = itertools.count()
     # state: (node, arrived by cf?)
@@ -49,7 +73,7 @@ def plan_route(graph: nx.DiGraph, start: str, goal: str) -> list[Triplet]:
     while heap:
         cost, _, state = heapq.heappop(heap)
         node, by_cf = state
-        if node == goal:
+        if node in goals:
             plan: list[Triplet] = []
             while state in back:
                 prev, behavior = back[state]

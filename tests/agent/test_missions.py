@@ -56,6 +56,32 @@ def test_an_unreachable_goal_is_a_clear_error():
         resolve_plan(g, "O2", "O1")
 
 
+def _two_names_graph(same_stop: bool) -> nx.DiGraph:
+    """O6's picture written as L9 and L13 at the two door points of one stop; L13's office is nearer."""
+    g = nx.DiGraph(same_picture=[["L9", "L13"]])
+    for p in ("L1", "L9", "L13"):
+        g.add_node(f"office-{p}", kind="office", landmark=p)
+    g.add_node("door-L1-left", kind="point", doors={"L1": "left"})
+    g.add_node("door-L9-right", kind="point", doors={"L9": "right"})
+    g.add_node("door-L13-right", kind="point", doors={"L13": "right"})
+    for u, b, v in [("office-L1", "ool", "door-L1-left"), ("door-L1-left", "cf", "door-L13-right"),
+                    ("door-L13-right", "ior", "office-L13"), ("office-L13", "oor", "door-L13-right"),
+                    ("door-L13-right", "cf", "door-L9-right"), ("door-L9-right", "ior", "office-L9")]:
+        g.add_edge(u, v, behavior=b)
+    g.edges["door-L13-right", "door-L9-right"]["same_stop"] = same_stop
+    return g
+
+
+def test_a_plan_may_end_at_the_other_name_of_its_office():
+    """Two names of one picture on one side of a same_stop cf are one office: the plan to either ends
+    at the nearer.  Paired by keys only (no same_stop), the names may be two offices: it does not."""
+    g = _two_names_graph(same_stop=True)
+    assert resolve_plan(g, "office-L9", "office-L1")[-1] == ("door-L13-right", "ior", "office-L13")
+    assert resolve_plan(g, "office-L9", "office-L13") == []
+    g = _two_names_graph(same_stop=False)
+    assert resolve_plan(g, "office-L9", "office-L1")[-1] == ("door-L9-right", "ior", "office-L9")
+
+
 def test_a_tiny_real_mission_runs_end_to_end(building):
     from sim.locate import office_start_pose
     from sim.world import World

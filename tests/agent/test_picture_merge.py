@@ -7,7 +7,8 @@ import pytest
 
 from agent.errors import BehavenavError
 from agent.perception import LandmarkMemory
-from agent.picture_merge import agreeing_slots, keys_agreement, merge_pictures, same_pictures, twice_written
+from agent.picture_merge import (MIN_COS, agreeing_slots, keys_agreement, merge_pictures, same_pictures,
+                                 same_stop_pairs, twice_written)
 
 
 def _unit(v) -> np.ndarray:
@@ -117,3 +118,25 @@ def test_memory_merge_names_an_unknown_place():
     mem = _memory()
     with pytest.raises(BehavenavError, match="'L9' is not in this memory"):
         mem.merge("L1", "L9")
+
+
+def test_names_on_one_side_of_a_same_stop_cf_are_one_picture_at_a_lower_cosine():
+    """One stop serves doors on opposite walls only, so two names on one side of a same_stop cf's two
+    door points are one door's picture written twice: they pair from SAME_STOP_COS, where keys alone
+    need MIN_COS; on a plain cf, or on opposite sides, they do not."""
+    mem = LandmarkMemory(detector=object())
+    mem.add_keys("L9", _unit([[1, 0, 0, 0]]))
+    mem.add_keys("L13", _unit([[1, 1.1, 0, 0]]))             # cosine 0.67: under MIN_COS
+    mem.add_keys("L10", _unit([[0, 0, 1, 0]]))              # the facing door's picture
+    g = nx.DiGraph()
+    for p in ("L9", "L13", "L10"):
+        g.add_node(f"office-{p}", kind="office", landmark=p)
+    g.add_node("door-L9-right", kind="point", doors={"L9": "right"})
+    g.add_node("door-L13-right", kind="point", doors={"L13": "right", "L10": "left"})
+    g.add_edge("door-L9-right", "door-L13-right", behavior="cf", same_stop=True)
+    assert 0.6 < keys_agreement(mem, "L9", "L13") < MIN_COS
+    assert same_stop_pairs(g) == {frozenset(("L9", "L13"))}
+    assert [(a, b) for a, b, _ in same_pictures(g, mem)] == [("L9", "L13")]
+    assert same_pictures(g, mem, same_stop_cos=0.9) == []
+    g.edges["door-L9-right", "door-L13-right"]["same_stop"] = False
+    assert same_stop_pairs(g) == set() and same_pictures(g, mem) == []
