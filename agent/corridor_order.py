@@ -132,6 +132,41 @@ def fill_reverse(graph: nx.DiGraph) -> list[tuple[str, str]]:
     return added
 
 
+def _other_way(graph: nx.DiGraph, node: str, at: dict[tuple[str, str], str], last: bool) -> str | None:
+    """The point that serves ``node``'s doors the other way: the one point holding them on the other
+    sides, or of two such points joined by one cf, the ``last`` (else the first) of the two."""
+    found = {at.get((office, OTHER_SIDE[side])) for office, side in graph.nodes[node]["doors"].items()} - {None}
+    if len(found) == 1:
+        return found.pop()
+    if len(found) == 2:
+        a, b = sorted(found)
+        for first, second in ((a, b), (b, a)):
+            if second in _cf_out(graph, first) and first not in _cf_out(graph, second):
+                return second if last else first
+    return None
+
+
+def reach_islands(graph: nx.DiGraph, start: str) -> list[tuple[str, str]]:
+    """Add ``v' -> u'`` for each cf ``u -> v`` between door points where ``u'`` (the point of ``u``'s
+    doors the other way) has no cf in and the graph cannot reach it from ``start``, even if ``v'``
+    has a cf out already (which :func:`fill_reverse` requires it not to): an office whose door points
+    only relocalising got to is otherwise no place a plan can go to.  Eval 1000007: O7's two door
+    points had io, oo and one cf out, and the cf that ends at one of them had gone on to a wrong
+    point; the missions to O7 could not be planned.  In place; returns the added."""
+    at = {(office, side): n for n in _door_points(graph) for office, side in graph.nodes[n]["doors"].items()}
+    added = []
+    for u, v, b in list(graph.edges(data="behavior")):
+        if b != "cf" or not graph.nodes[u].get("doors") or not graph.nodes[v].get("doors"):
+            continue
+        x, y = _other_way(graph, v, at, last=True), _other_way(graph, u, at, last=False)
+        if x is None or y is None or x == y or graph.has_edge(x, y) or _has_cf_in(graph, y) \
+                or start not in graph or y in nx.descendants(graph, start):
+            continue
+        graph.add_edge(x, y, behavior="cf", inferred=True)
+        added.append((x, y))
+    return added
+
+
 def infer_untried_io(graph: nx.DiGraph, untried: list[tuple[str, str]]) -> list[tuple[str, str, str]]:
     """Add ``p -io-> office`` for each untried (door point, io) whose side holds exactly one office
     that the graph knows (its picture passed there on that side; the robot never got to try it).

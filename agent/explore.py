@@ -97,7 +97,8 @@ from typing import Callable, Sequence
 import networkx as nx
 import numpy as np
 
-from agent.corridor_order import OTHER_SIDE, fill_reverse, infer_known_io, infer_untried_io, repair_skips
+from agent.corridor_order import (OTHER_SIDE, fill_reverse, infer_known_io, infer_untried_io, reach_islands,
+                                  repair_skips)
 from agent.executor import CF_EDGE_AFTER_M, Executor, image_changed
 from agent.ground_truth import MERGE_DISTANCE
 from agent.guided import GraphRecorder
@@ -377,6 +378,14 @@ INFER_UNTRIED_IO = True
 # there failed (eval 1000009: O7's door point was reached only from the hall by chr, and io needs a
 # cf before it): the picture passed on that side, so the door is there (INFER_KNOWN_IO).
 INFER_KNOWN_IO = True
+# A door point that no cf enters and that no plan can reach from the start (the robot got there only
+# by relocalising) gets the cf the other direction implies, even where the point it starts from has a
+# cf out already (FILL_REVERSE needs it to have none): eval 1000007's O7 and 1000011's O2, whose door
+# points had io, oo and a cf out, were offices no mission could be planned to (``reach_islands``).
+# On session 35's 20 pickled eval explorations (a one-off script; it changes no path) it added 3
+# edges, 2 right, the third between the two halves of one decision point (1000016, facing doors):
+# precision / recall 95.19 / 96.21 -> 95.12 / 96.40%.
+REACH_ISLANDS = True
 # Last, a picture written under two names (lmpd missed it passing, so it was written anew) is made
 # one place again: offices, hall mouths and door points of the two names merge, and the memory keeps
 # one name (agent.picture_merge, by the mean cosine of the two names' agreeing keys, which are taken
@@ -1980,6 +1989,9 @@ class Explorer:
             out += [f"{b} {p} -> {o} inferred: never tried" for p, b, o in infer_untried_io(g, untried)]
         if INFER_KNOWN_IO:
             out += [f"{b} {p} -> {o} inferred: its picture passed there" for p, b, o in infer_known_io(g)]
+        if REACH_ISLANDS:
+            out += [f"cf {u} -> {v} inferred from the other direction: nothing else reaches {v}"
+                    for u, v in reach_islands(g, self.rec.resolve(f"office-{START}"))]
         for line in out:
             self.on_event(ExploreEvent("completed", self.activations, detail=line))
         return out

@@ -1,7 +1,7 @@
 """Completing an explored graph from each corridor's one order of doors (agent.corridor_order)."""
 import networkx as nx
 
-from agent.corridor_order import fill_reverse, infer_known_io, infer_untried_io, mirrors, repair_skips
+from agent.corridor_order import fill_reverse, infer_known_io, infer_untried_io, mirrors, reach_islands, repair_skips
 from agent.graph import check_graph
 
 
@@ -93,3 +93,36 @@ def test_a_tried_io_is_inferred_too_where_one_known_office_passed_on_that_side()
     assert all(g.edges[p, o] == {"behavior": b, "inferred": True} for p, b, o in added)
     assert all(g.edges[e] == a for e, a in before.items())
     assert infer_known_io(g) == []
+
+
+def test_a_point_nothing_reaches_gets_the_cf_the_other_direction_implies():
+    """Forward A -> B -> C; back C -> A (wrong: it went past B) and B's back point only left by cf.
+    fill_reverse adds nothing (C's back point has a cf out); reach_islands adds C -> B back, as B's
+    back point cannot be reached from the start (A's office) otherwise; only once."""
+    g = _corridor("ABC", "ABC", [("A", "B"), ("B", "C")], [("C", "A"), ("B", "A")])
+    g.add_edge("office-A", "door-A-left", behavior="ool")
+    g.add_edge("door-A-left", "office-A", behavior="iol")
+    assert fill_reverse(g) == []
+    assert reach_islands(g, "office-A") == [("door-C-right", "door-B-right")]
+    assert g.edges["door-C-right", "door-B-right"] == {"behavior": "cf", "inferred": True}
+    assert reach_islands(g, "office-A") == [] and reach_islands(g, "nowhere") == []
+
+
+def test_reach_islands_leaves_a_point_the_start_reaches_alone():
+    g = _corridor("ABC", "ABC", [("A", "B"), ("B", "C")], [("C", "A"), ("B", "A")])
+    g.add_edge("office-A", "door-A-left", behavior="ool")
+    g.add_edge("door-A-left", "office-A", behavior="iol")
+    g.add_edge("office-A", "door-B-right", behavior="oor")         # a plan gets there: not an island
+    assert reach_islands(g, "office-A") == []
+
+
+def test_reach_islands_takes_the_near_end_of_a_door_pair_split_the_other_way():
+    """Forward, B's point also holds Z's door; back, Z's and B's doors have a point each, Z's first
+    (Z -> B by cf).  The cf into forward B from A implies one back from B's pair to A: from its last
+    point, B's, into A's back point, which nothing else reaches."""
+    g = _corridor("AB", "AB", [("A", "B")], [])
+    g.nodes["door-B-left"]["doors"]["Z"] = "right"
+    g.add_node("door-Z-left", kind="point", doors={"Z": "left"})
+    g.add_edge("door-Z-left", "door-B-right", behavior="cf")
+    g.add_edge("office-A", "door-A-left", behavior="ool")
+    assert reach_islands(g, "office-A") == [("door-B-right", "door-A-right")]
