@@ -298,6 +298,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"learned offices that no plan joins both ways to the most offices: {', '.join(score['offices_cut_off'])}")
     if args.graph_out:
         save_graph(objs["graph"], args.graph_out)
+        if not str(args.graph_out).lower().endswith(".json"):
+            print(f"graph: {args.graph_out} holds the triplets only; missions on it need what a .json graph "
+                  f"keeps too (doors, pictures, where they hang, names of one picture)")
     if args.memory_out:
         objs["memory"].save(args.memory_out)
     if args.png:

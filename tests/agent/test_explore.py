@@ -1258,3 +1258,20 @@ def test_the_finished_graph_is_completed_from_the_corridors_order_of_doors():
     assert g.edges[back[2], "office-L1"] == {"behavior": "ior", "inferred": True}
     assert not g.has_edge(back[1], "office-L2")            # office-L2 was never entered: nothing to add
     assert len(out) == 2 and [e.kind for e in events] == ["completed", "completed"]
+
+
+def test_cli_explore_writes_the_graph_and_says_what_triplet_text_leaves_out(tmp_path, capsys):
+    import json
+
+    from agent.cli import main
+    from agent.graph import load_graph
+    g_txt, g_json, score = tmp_path / "g.txt", tmp_path / "g.json", tmp_path / "s.json"
+    assert main(["explore", "--seed", "3", "--offices", "2", "--max-activations", "2", "--quiet",
+                 "--graph-out", str(g_txt), "--json", str(score)]) == 0
+    out = capsys.readouterr().out
+    assert f"{g_txt} holds the triplets only" in out
+    assert load_graph(g_txt).number_of_edges() == json.loads(score.read_text())["edges"]["learned"]
+    assert main(["explore", "--seed", "3", "--offices", "2", "--max-activations", "2", "--quiet",
+                 "--graph-out", str(g_json)]) == 0
+    assert "holds the triplets only" not in capsys.readouterr().out
+    assert load_graph(g_json).number_of_nodes() == load_graph(g_txt).number_of_nodes()
