@@ -183,6 +183,32 @@ def infer_known_io(graph: nx.DiGraph) -> list[tuple[str, str, str]]:
     return _infer_io(graph, [(p, b) for p in _door_points(graph) for b in ("iol", "ior")])
 
 
+def infer_offices(graph: nx.DiGraph, skip: set[str] = frozenset()) -> list[tuple[str, str, str]]:
+    """Add the office behind a door whose picture passed both ways (on one side of one door point, on
+    the other side of another) but that no office node carries: the robot never got in (its io failed,
+    or entered the facing door), yet the door is there.  Each point gets the io into it and the office
+    the oo back out to it (an office on a point's left is entered by ``iol`` and left by ``ool`` onto
+    that point's direction, on its right by ``ior`` / ``oor``).  Pictures in ``skip`` (names whose
+    office is known under another name) are left alone.  In place; returns the added triplets."""
+    known = {a.get("landmark") for _, a in graph.nodes(data=True)}      # offices' and halls' pictures
+    sides: dict[str, dict[str, str]] = defaultdict(dict)
+    for n in _door_points(graph):
+        for picture, side in graph.nodes[n]["doors"].items():
+            sides[picture].setdefault(side, n)
+    added = []
+    for picture, at in sorted(sides.items()):
+        office = f"office-{picture}"
+        if picture in known or picture in skip or set(at) != {"left", "right"} or office in graph:
+            continue
+        graph.add_node(office, kind="office", landmark=picture)
+        for side, point in sorted(at.items()):
+            io, oo = ("iol", "ool") if side == "left" else ("ior", "oor")
+            graph.add_edge(point, office, behavior=io, inferred=True)
+            graph.add_edge(office, point, behavior=oo, inferred=True)
+            added += [(point, io, office), (office, oo, point)]
+    return added
+
+
 def _infer_io(graph: nx.DiGraph, wanted: list[tuple[str, str]]) -> list[tuple[str, str, str]]:
     added = []
     for point, behavior in wanted:

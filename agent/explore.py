@@ -97,8 +97,8 @@ from typing import Callable, Sequence
 import networkx as nx
 import numpy as np
 
-from agent.corridor_order import (OTHER_SIDE, fill_reverse, infer_known_io, infer_untried_io, reach_islands,
-                                  repair_skips)
+from agent.corridor_order import (OTHER_SIDE, fill_reverse, infer_known_io, infer_offices, infer_untried_io,
+                                  reach_islands, repair_skips)
 from agent.executor import CF_EDGE_AFTER_M, Executor, image_changed
 from agent.ground_truth import MERGE_DISTANCE
 from agent.guided import GraphRecorder
@@ -407,8 +407,20 @@ DROP_EDGELESS_OFFICES = True
 # shares a door point with another picture stay two places; the finished graph lists them as
 # ``same_picture`` pairs, and a plan to either accepts a sighting of the other (agent.executor.marks).
 # Eval 1000002: O8 written as L10 and L14 (keys' cosine 0.895), a plan's cf to L10's door point
-# drove on past it to the dead end while lmpd named the picture L14 (SAME_PICTURE).
+# drove on past it to the dead end while lmpd named the picture L14 (SAME_PICTURE).  Two names on one
+# side of the two door points of a ``same_stop`` cf are paired from a cosine of 0.5, and a plan to
+# the office of either may end at the other's (``agent.planner.same_place``): eval 1000002's O6 (L9
+# and L13, 0.75) and 1000004's O3 and O4 were offices under two names whose missions drove to the
+# second after entering the first; session 35's explorations offline, missions 207 -> 213 of 240.
 SAME_PICTURE = True
+# An office never entered (its io failed from both directions: eval 1000018's O4, whose door is 0.5 m
+# from O5's on the other wall) has no node, although its picture passed on one side of one door point
+# and on the other side of another, so no mission to it could be planned.  At the very end such a
+# picture gets its office, with io in and oo out at both points (``infer_offices``; names that a
+# ``same_picture`` pair gives another office are left alone).  On session 35's 20 pickled eval
+# explorations it added one office, O4 of 1000018, with its 4 edges, all right (recall 90.4 -> 98.1%
+# there), and nothing elsewhere.
+INFER_OFFICES = True
 # Where an office's picture hangs: a run to a door whose picture hangs before it (0.85 m, in that
 # direction) must go on further after the picture leaves the view than one whose picture hangs past
 # it (the executor's CF_BEFORE_DOOR_M / CF_PAST_DOOR_M; a guided tour says which).  Without it, a
@@ -1952,6 +1964,12 @@ class Explorer:
             for a, b, cos in same:
                 self.on_event(ExploreEvent("same picture", self.activations, place=a,
                                            detail=f"{b} (keys' cosine {cos:.3f})"))
+        if INFER_OFFICES:
+            known = {p for pair in graph.graph.get("same_picture", ()) for p in pair}
+            graph = graph.copy() if graph is unmerged else graph
+            for u, b, v in infer_offices(graph, known):
+                self.on_event(ExploreEvent("completed", self.activations,
+                                           detail=f"{b} {u} -> {v} inferred: its picture passed there both ways"))
         return ExploreResult(graph, self.memory, self.activations, self.steps, untried, failed,
                              list(self.rec.conflicts), stopped, cut, uncut, list(self.merged), list(self.split),
                              [(self.rec.resolve(u), self.rec.resolve(v)) for u, v, _ in self.inserted],

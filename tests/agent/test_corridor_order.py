@@ -1,7 +1,8 @@
 """Completing an explored graph from each corridor's one order of doors (agent.corridor_order)."""
 import networkx as nx
 
-from agent.corridor_order import fill_reverse, infer_known_io, infer_untried_io, mirrors, reach_islands, repair_skips
+from agent.corridor_order import (fill_reverse, infer_known_io, infer_offices, infer_untried_io, mirrors, reach_islands,
+                                 repair_skips)
 from agent.graph import check_graph
 
 
@@ -126,3 +127,21 @@ def test_reach_islands_takes_the_near_end_of_a_door_pair_split_the_other_way():
     g.add_edge("door-Z-left", "door-B-right", behavior="cf")
     g.add_edge("office-A", "door-A-left", behavior="ool")
     assert reach_islands(g, "office-A") == [("door-B-right", "door-A-right")]
+
+
+def test_an_office_never_entered_gets_its_node_where_its_picture_passed_both_ways():
+    """A's picture passed both ways (left going forward, right coming back) but no office carries it:
+    its office is added, entered and left at both points; B's passed one way only, Z's office is
+    known under another name (skip), C's office is known: nothing for them."""
+    g = _corridor("BC", "C", [("B", "C")], [])
+    g.remove_node("office-B")
+    for n, doors in (("door-A-left", {"A": "left", "Z": "left"}), ("door-A-right", {"A": "right", "Z": "right"})):
+        g.add_node(n, kind="point", doors=doors)
+    added = infer_offices(g, skip={"Z"})
+    assert added == [("door-A-left", "iol", "office-A"), ("office-A", "ool", "door-A-left"),
+                     ("door-A-right", "ior", "office-A"), ("office-A", "oor", "door-A-right")]
+    assert g.nodes["office-A"] == {"kind": "office", "landmark": "A"}
+    assert all(g.edges[u, v]["inferred"] for u, _, v in added)
+    assert "office-B" not in g and "office-Z" not in g
+    check_graph(g)
+    assert infer_offices(g, skip={"Z"}) == []
