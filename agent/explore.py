@@ -1968,8 +1968,8 @@ class Explorer:
             known = {p for pair in graph.graph.get("same_picture", ()) for p in pair}
             graph = graph.copy() if graph is unmerged else graph
             for u, b, v in infer_offices(graph, known):
-                self.on_event(ExploreEvent("completed", self.activations,
-                                           detail=f"{b} {u} -> {v} inferred: its picture passed there both ways"))
+                completed.append(f"{b} {u} -> {v} inferred: its picture passed there both ways")
+                self.on_event(ExploreEvent("completed", self.activations, detail=completed[-1]))
         return ExploreResult(graph, self.memory, self.activations, self.steps, untried, failed,
                              list(self.rec.conflicts), stopped, cut, uncut, list(self.merged), list(self.split),
                              [(self.rec.resolve(u), self.rec.resolve(v)) for u, v, _ in self.inserted],
