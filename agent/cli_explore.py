@@ -186,7 +186,7 @@ def explore_building(seed: int, offices: int = DEFAULT_OFFICES, start: str = "O1
     score["same_picture"] = res.graph.graph.get("same_picture", [])
     score["picture_past"] = picture_past_right(res.graph, truth, plan, score["match"], table)
     if res.unmerged is not None:
-        before = score_graph(res.unmerged, truth, table) if res.pictures_merged else score
+        before = score_graph(res.unmerged, truth, table) if res.unmerged is not res.graph else score
         score["before_picture_merge"] = {k: before[k] for k in ("precision", "recall", "edges")}
     score["_objects"] = {"graph": res.graph, "memory": res.memory, "plan": plan, "truth": truth,
                          "trajectory": [p[:2] for p in body.poses],

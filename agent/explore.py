@@ -738,7 +738,7 @@ class ExploreResult:
     completed: list[str] = field(default_factory=list)   # what the corridor order changed (CORRIDOR_ORDER)
     uncompleted: nx.DiGraph | None = None                # the graph before that (benchmarks score both)
     pictures_merged: list[tuple[str, str, float]] = field(default_factory=list)  # (kept, dropped, cosine)
-    unmerged: nx.DiGraph | None = None                   # the graph before PICTURE_MERGE
+    unmerged: nx.DiGraph | None = None                   # the graph before PICTURE_MERGE (and INFER_OFFICES)
 
 
 class Gyro:
