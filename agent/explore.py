@@ -380,7 +380,7 @@ INFER_UNTRIED_IO = True
 INFER_KNOWN_IO = True
 # A door point that no cf enters and that no plan can reach from the start (the robot got there only
 # by relocalising) gets the cf the other direction implies, even where the point it starts from has a
-# cf out already (FILL_REVERSE needs it to have none): eval 1000007's O7 and 1000011's O2, whose door
+# cf out already (``fill_reverse`` needs it to have none): eval 1000007's O7 and 1000011's O2, whose door
 # points had io, oo and a cf out, were offices no mission could be planned to (``reach_islands``).
 # On session 35's 20 pickled eval explorations (a one-off script; it changes no path) it added 3
 # edges, 2 right, the third between the two halves of one decision point (1000016, facing doors):

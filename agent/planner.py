@@ -36,8 +36,8 @@ def check_place(graph: nx.DiGraph, node: str, role: str = "place") -> None:
 
 
 def same_place(graph: nx.DiGraph, node: str) -> set[str]:
-    """``node`` and the places of its kind marked by another name of its picture, where the graph says
-    so twice: a ``same_picture`` pair (keys that agree) whose two names also hang on one side of the
+    """``node`` and, for an office, the offices marked by another name of its picture where the graph
+    says so twice: a ``same_picture`` pair (keys that agree) whose two names also hang on one side of the
     door points of a ``same_stop`` cf (one door, see :func:`agent.picture_merge.same_stop_pairs`).  An
     explored graph can keep one office under two names, and either is that office.  Keys alone are
     not enough: eval 1000018 paired O5's picture with O7's (cosine 0.88), and a plan to O7 then
