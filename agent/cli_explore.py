@@ -102,6 +102,7 @@ def picture_past_right(graph, truth, plan, match: dict, table: dict) -> dict[str
     """How many of the learned door points' ``picture_past`` entries (agent.explore.PICTURE_PAST) say
     what the building has: ``right`` of ``learned`` (one on a door point or of a picture that matches
     no place of the building counts as not right)."""
+    from agent.executor import hangs_past
     from sim.tour import picture_sides
     sides, out = picture_sides(plan), {"learned": 0, "right": 0}
     for node, attrs in graph.nodes(data=True):
@@ -110,7 +111,7 @@ def picture_past_right(graph, truth, plan, match: dict, table: dict) -> dict[str
             t = truth.nodes[match[node]] if match.get(node) in truth else {}
             place = table.get(picture)
             if t.get("direction") in ("r", "l") and place in sides:
-                out["right"] += (sides[place] * (1 if t["direction"] == "r" else -1) > 0) == bool(past)
+                out["right"] += hangs_past(sides[place], t["direction"]) == bool(past)
     return out
 
 

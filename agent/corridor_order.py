@@ -33,13 +33,15 @@ def _has_cf_in(graph: nx.DiGraph, node: str) -> bool:
     return any(b == "cf" for _, _, b in graph.in_edges(node, data="behavior"))
 
 
+def _points_by_door(graph: nx.DiGraph) -> dict[tuple[str, str], str]:
+    """(office, side) -> the door point that holds that door."""
+    return {(office, side): n for n in _door_points(graph) for office, side in graph.nodes[n]["doors"].items()}
+
+
 def mirrors(graph: nx.DiGraph) -> dict[str, str]:
     """Door point -> the one point that holds all its doors on the other sides, where that holds
     both ways (points whose offices are spread over several points the other way have none)."""
-    at = {}
-    for n in _door_points(graph):
-        for office, side in graph.nodes[n]["doors"].items():
-            at[(office, side)] = n
+    at = _points_by_door(graph)
     out = {}
     for n in _door_points(graph):
         found = {at.get((office, OTHER_SIDE[side])) for office, side in graph.nodes[n]["doors"].items()}
@@ -153,14 +155,15 @@ def reach_islands(graph: nx.DiGraph, start: str) -> list[tuple[str, str]]:
     only relocalising got to is otherwise no place a plan can go to.  Eval 1000007: O7's two door
     points had io, oo and one cf out, and the cf that ends at one of them had gone on to a wrong
     point; the missions to O7 could not be planned.  In place; returns the added."""
-    at = {(office, side): n for n in _door_points(graph) for office, side in graph.nodes[n]["doors"].items()}
-    added = []
+    if start not in graph:
+        return []
+    at, added = _points_by_door(graph), []
     for u, v, b in list(graph.edges(data="behavior")):
         if b != "cf" or not graph.nodes[u].get("doors") or not graph.nodes[v].get("doors"):
             continue
         x, y = _other_way(graph, v, at, last=True), _other_way(graph, u, at, last=False)
         if x is None or y is None or x == y or graph.has_edge(x, y) or _has_cf_in(graph, y) \
-                or start not in graph or y in nx.descendants(graph, start):
+                or y in nx.descendants(graph, start):
             continue
         graph.add_edge(x, y, behavior="cf", inferred=True)
         added.append((x, y))

@@ -225,6 +225,12 @@ def marks(graph: nx.DiGraph, node: str) -> set[str]:
     return out
 
 
+def hangs_past(side: int, direction: str) -> bool:
+    """Whether a picture hangs past its door for a robot travelling ``direction`` ("r" or "l"), from
+    ``side``: +1 if it hangs past the door in direction ``r``, -1 if before (:func:`sim.tour.picture_sides`)."""
+    return side * (1 if direction == "r" else -1) > 0
+
+
 def same_stop(graph: nx.DiGraph, triplet: Triplet) -> bool:
     """Whether cf ``triplet`` joins two doors that one stop of the robot serves (close doors whose
     pictures pass in the other order or together, see :meth:`agent.guided.GraphRecorder.split`):
@@ -885,7 +891,7 @@ class _StopRule:
             return bool(learned[picture])
         if picture not in self.sides:
             return None
-        return self.sides[picture] * (1 if self.direction == "r" else -1) > 0
+        return hangs_past(self.sides[picture], self.direction)
 
     def _cf(self, seen: Percept, odo: Odometry) -> tuple[bool, str] | None:
         if self.kind == "hall":
